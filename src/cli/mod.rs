@@ -46,7 +46,20 @@ enum Command {
 
 /// Parse the command line and run it.
 pub fn run() -> anyhow::Result<()> {
-    let cli = Cli::parse();
+    execute(Cli::parse())
+}
+
+/// Run a command line given as words (the first is the program name), as the binary would;
+/// for benchmarks and embedding. `--help` and bad flags come back as errors.
+pub fn run_args<I, T>(args: I) -> anyhow::Result<()>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    execute(Cli::try_parse_from(args)?)
+}
+
+fn execute(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Dyno(c) => dyno::run(c),
         Command::Shim(a) => shim::run(&a),
