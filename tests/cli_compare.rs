@@ -96,6 +96,42 @@ fn run_metrics_are_grouped_and_a_recording_is_written() {
 }
 
 #[test]
+fn a_second_run_replaces_the_recording_and_leaves_nothing_behind() {
+    // The old file is moved aside and deleted in the background (see telemetry::Recorder).
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("same.rrd");
+    let mut sizes = Vec::new();
+    for duration in ["duration_s=0.5", "duration_s=1.5"] {
+        ok(&[
+            "run",
+            "scenarios/quarter_car_bump.toml",
+            "--set",
+            duration,
+            "--out",
+            dir.path().join("run").to_str().unwrap(),
+            "--rrd",
+            rrd.to_str().unwrap(),
+        ]);
+        let bytes = std::fs::read(&rrd).unwrap();
+        assert_eq!(&bytes[..4], b"RRF2", "not an .rrd stream header");
+        sizes.push(bytes.len());
+    }
+    assert!(
+        sizes[1] > sizes[0],
+        "the second (longer) run's recording is not larger: {sizes:?}"
+    );
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    let mut expected = vec!["run".to_string(), "same.rrd".to_string()];
+    let mut got = names.clone();
+    got.sort();
+    expected.sort();
+    assert_eq!(got, expected, "left behind: {names:?}");
+}
+
+#[test]
 fn spawn_without_a_viewer_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_vsasim"))

@@ -7,13 +7,17 @@
 //!
 //! Entity paths: `vehicle/<body>` (pose each step of every rigid body, named after its URDF
 //! link; `vehicle/chassis` is the chassis), `vehicle/<body>/<link>_visual_<i>` (the URDF
-//! visual geometry of every link carried by that body), `vehicle/tire_forces/<corner>`,
-//! `road/left_track`, `road/right_track`, `plots/<corner>/damper/{position_mm,
-//! velocity_m_s, force_n, bypass_open_fraction, rebound_chamber_pressure_mpa,
-//! compression_chamber_pressure_mpa}`, `plots/<corner>/damper/groove_span/{start_mm,
-//! end_mm}`, `plots/<corner>/tire/{fx_n, fy_n, fz_n, slip_ratio, slip_angle_deg}`,
-//! `plots/chassis/...`, `plots/seat/...`, `metrics`. A comparison puts each run's 3-D scene
-//! under `runs/<damper>/` and adds the damper's name as the last element of every plot path
+//! visual geometry of every link carried by that body), `vehicle/tire_forces` (one arrow
+//! per corner), `road/left_track`, `road/right_track`, `plots/<corner>/damper/{position_mm,
+//! velocity_m_s, force_n, bypass_open_fraction, chamber_pressure_mpa}`,
+//! `plots/<corner>/damper/groove_span/{start_mm, end_mm}`, `plots/<corner>/tire/{force_n,
+//! slip_ratio, slip_angle_deg}`, `plots/chassis/{accel_m_s2, attitude_deg, yaw_deg,
+//! yaw_rate_deg_s, speed_m_s}`, `plots/seat/az_m_s2`, `plots/driver/steering_wheel_deg`,
+//! `metrics`. Signals of one unit read together share an entity as named series
+//! (`chamber_pressure_mpa`: rebound, compression; `tire/force_n`: fx, fy, fz;
+//! `accel_m_s2`: x, y, z; `attitude_deg`: roll, pitch), because every entity costs a row id
+//! and a time stamp per row. A comparison puts each run's 3-D scene under `runs/<damper>/`
+//! and adds the damper's name as the last element of every plot path
 //! (`plots/fl/damper/force_n/vsa`), so one time-series view overlays all runs.
 
 use std::path::PathBuf;
@@ -56,13 +60,61 @@ struct Visual {
 #[derive(Clone)]
 pub struct Recorder {
     streams: Vec<RecordingStream>,
+    /// Removal of the recording file this one replaces, running in the background.
+    replaced: std::sync::Arc<std::sync::Mutex<Replaced>>,
+}
+
+/// The background deletion of a replaced recording; waited for by `flush` or on drop.
+struct Replaced(Option<JoinHandle<()>>);
+
+impl Replaced {
+    fn wait(&mut self) {
+        if let Some(h) = self.0.take()
+            && h.join().is_err()
+        {
+            eprintln!("warning: deleting the replaced recording failed");
+        }
+    }
+}
+
+impl Drop for Replaced {
+    fn drop(&mut self) {
+        self.wait();
+    }
 }
 
 impl Recorder {
     /// Open the sinks of `target` for one recording.
     pub fn open(target: &RecordingTarget, recording_id: &str) -> anyhow::Result<Self> {
+        // Move an existing recording aside and delete it off the main thread: truncating a
+        // file of tens of MB whose pages are still being written back (the previous run's)
+        // blocks for tens of ms.
+        let replaced = match &target.rrd {
+            Some(p) if p.is_file() => {
+                let name = p.file_name().map(|n| n.to_string_lossy().into_owned());
+                let aside = p.with_file_name(format!(
+                    ".{}.replaced-{}",
+                    name.unwrap_or_default(),
+                    std::process::id()
+                ));
+                std::fs::rename(p, &aside).map_err(|e| {
+                    anyhow::anyhow!("cannot replace the recording {}: {e}", p.display())
+                })?;
+                Some(
+                    std::thread::Builder::new()
+                        .name("rrd-replaced".into())
+                        .spawn(move || {
+                            if let Err(e) = std::fs::remove_file(&aside) {
+                                eprintln!("warning: could not delete {}: {e}", aside.display());
+                            }
+                        })?,
+                )
+            }
+            _ => None,
+        };
         Ok(Self {
             streams: streams(target, recording_id)?,
+            replaced: std::sync::Arc::new(std::sync::Mutex::new(Replaced(replaced))),
         })
     }
 
@@ -80,11 +132,14 @@ impl Recorder {
         Ok(())
     }
 
-    /// Wait until everything is written.
+    /// Wait until everything is written (and the replaced recording is deleted).
     pub fn flush(&self) -> anyhow::Result<()> {
         for rec in &self.streams {
             rec.flush_blocking()
                 .map_err(|e| anyhow::anyhow!("flushing the recording: {e}"))?;
+        }
+        if let Ok(mut r) = self.replaced.lock() {
+            r.wait();
         }
         Ok(())
     }
@@ -95,8 +150,20 @@ impl Recorder {
 struct Block {
     times: Vec<f64>,
     poses: Vec<Vec<([f32; 3], [f32; 4])>>,
+    /// Per plot entity, its series' values row after row.
     scalars: Vec<Vec<f64>>,
-    arrows: Vec<Vec<([f32; 3], [f32; 3])>>,
+    /// Tyre force arrows, the corners' arrows row after row.
+    arrows: Vec<([f32; 3], [f32; 3])>,
+}
+
+impl Block {
+    /// Empty every column, keeping its allocation.
+    fn clear(&mut self) {
+        self.times.clear();
+        self.poses.iter_mut().for_each(Vec::clear);
+        self.scalars.iter_mut().for_each(Vec::clear);
+        self.arrows.clear();
+    }
 }
 
 /// Entity layout of one run in a recording.
@@ -105,8 +172,14 @@ struct Layout {
     scene: String,
     leaf: Option<String>,
     links: Vec<String>,
+    /// Body and fixed offset of each of `links`, looked up once.
+    link_bodies: Vec<(
+        rapier3d_f64::prelude::RigidBodyHandle,
+        rapier3d_f64::math::Pose,
+    )>,
     corners: Vec<String>,
-    scalar_paths: Vec<String>,
+    /// Plot entity (under `plots/`) and number of series it holds, one per scalar column.
+    scalar_paths: Vec<(String, usize)>,
     spans: Vec<Option<(f64, f64)>>,
 }
 
@@ -120,13 +193,18 @@ impl Layout {
 }
 
 /// Rows per block handed to the sender thread.
+/// Measured with `cargo bench --bench recording`: 500-row blocks cost clearly more (Rerun
+/// encodes every chunk with its own schema), 2000–10000 rows were within the noise of each
+/// other with 2000 a little ahead (less work left after the last step).
 pub const BLOCK_ROWS: usize = 2000;
 
 fn send_block(rec: &RecordingStream, l: &Layout, b: &Block) -> anyhow::Result<()> {
     if b.times.is_empty() {
         return Ok(());
     }
-    let time = || rerun::TimeColumn::new_duration_secs("sim_time", b.times.iter().copied());
+    // One time column per block; its buffer is shared by every entity's chunk.
+    let column = rerun::TimeColumn::new_duration_secs("sim_time", b.times.iter().copied());
+    let time = || column.clone();
     for (i, link) in l.links.iter().enumerate() {
         let e = format!("{}vehicle/{link}", l.scene);
         let tr = rerun::Transform3D::update_fields()
@@ -134,18 +212,24 @@ fn send_block(rec: &RecordingStream, l: &Layout, b: &Block) -> anyhow::Result<()
             .with_many_quaternion(b.poses[i].iter().map(|p| rerun::Quaternion::from_xyzw(p.1)));
         rec.send_columns(e.as_str(), [time()], tr.columns_of_unit_batches()?)?;
     }
-    for (i, c) in l.corners.iter().enumerate() {
-        let e = format!("{}vehicle/tire_forces/{c}", l.scene);
+    let rows = b.times.len();
+    if !l.corners.is_empty() {
+        // One entity, one arrow per corner and row.
+        let e = format!("{}vehicle/tire_forces", l.scene);
         let a = rerun::Arrows3D::update_fields()
-            .with_origins(b.arrows[i].iter().map(|a| a.0))
-            .with_vectors(b.arrows[i].iter().map(|a| a.1));
-        rec.send_columns(e.as_str(), [time()], a.columns_of_unit_batches()?)?;
+            .with_origins(b.arrows.iter().map(|a| a.0))
+            .with_vectors(b.arrows.iter().map(|a| a.1));
+        rec.send_columns(
+            e.as_str(),
+            [time()],
+            a.columns(std::iter::repeat_n(l.corners.len(), rows))?,
+        )?;
     }
-    for (p, v) in l.scalar_paths.iter().zip(&b.scalars) {
+    for ((p, n), v) in l.scalar_paths.iter().zip(&b.scalars) {
         rec.send_columns(
             l.plot(p).as_str(),
             [time()],
-            rerun::Scalars::new(v.iter().copied()).columns_of_unit_batches()?,
+            rerun::Scalars::new(v.iter().copied()).columns(std::iter::repeat_n(*n, rows))?,
         )?;
     }
     // The groove span is constant: two points per block draw the same line.
@@ -180,6 +264,8 @@ pub struct RunTrace {
     block: Block,
     rows: usize,
     worker: Option<(mpsc::Sender<Block>, JoinHandle<anyhow::Result<()>>)>,
+    /// Blocks the sender thread has finished with, for reuse (no fresh pages per block).
+    spent: Option<mpsc::Receiver<Block>>,
 }
 
 impl RunTrace {
@@ -206,6 +292,7 @@ impl RunTrace {
             block: Block::default(),
             rows: 0,
             worker: None,
+            spent: None,
         }
     }
 
@@ -220,13 +307,21 @@ impl RunTrace {
     }
 
     fn new_block(&self) -> Block {
+        if let Some(mut b) = self.spent.as_ref().and_then(|r| r.try_recv().ok()) {
+            b.clear();
+            return b;
+        }
         let l = self.layout.as_ref().expect("initialised");
         let cap = BLOCK_ROWS;
         Block {
             times: Vec::with_capacity(cap),
             poses: vec![Vec::with_capacity(cap); l.links.len()],
-            scalars: vec![Vec::with_capacity(cap); l.scalar_paths.len()],
-            arrows: vec![Vec::with_capacity(cap); l.corners.len()],
+            scalars: l
+                .scalar_paths
+                .iter()
+                .map(|(_, n)| Vec::with_capacity(cap * n))
+                .collect(),
+            arrows: Vec::with_capacity(cap * l.corners.len()),
         }
     }
 
@@ -310,19 +405,32 @@ impl Observer for RunTrace {
             .iter()
             .map(|c| c.as_str().to_string())
             .collect();
-        let mut scalar_paths = Vec::new();
+        let mut series: Vec<(String, &[&str])> = Vec::new();
         for c in &corners {
-            for s in CORNER_SCALARS {
-                scalar_paths.push(format!("plots/{c}/{s}"));
+            for (s, names) in CORNER_SERIES {
+                series.push((format!("plots/{c}/{s}"), names));
             }
         }
-        for s in CHASSIS_SCALARS {
-            scalar_paths.push(format!("plots/{s}"));
+        for (s, names) in CHASSIS_SERIES {
+            series.push((format!("plots/{s}"), names));
         }
+        let scalar_paths = series
+            .iter()
+            .map(|(p, names)| (p.clone(), names.len().max(1)))
+            .collect();
+        let link_bodies = owners
+            .iter()
+            .map(|l| {
+                world
+                    .link_body(l)
+                    .ok_or_else(|| anyhow::anyhow!("recording: no rigid body carries link {l}"))
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
         let layout = Layout {
             scene: self.scene.clone(),
             leaf: self.leaf.clone(),
             links: owners,
+            link_bodies,
             corners,
             scalar_paths,
             spans: info.bypass_spans_m.clone(),
@@ -383,6 +491,16 @@ impl Observer for RunTrace {
                     LinkGeometry::Mesh { .. } => {}
                 }
             }
+            for (p, names) in series.iter().filter(|(_, n)| !n.is_empty()) {
+                let names = names.iter().map(|n| match &self.leaf {
+                    Some(l) => format!("{n} ({l})"),
+                    None => n.to_string(),
+                });
+                rec.log_static(
+                    layout.plot(p).as_str(),
+                    &rerun::SeriesLines::new().with_names(names),
+                )?;
+            }
             for (name, t) in ["left_track", "right_track"].iter().zip(&tracks) {
                 rec.log_static(
                     format!("{}road/{name}", self.scene).as_str(),
@@ -392,6 +510,7 @@ impl Observer for RunTrace {
             }
         }
         let (tx, rx) = mpsc::channel::<Block>();
+        let (tx_spent, rx_spent) = mpsc::channel::<Block>();
         let streams = self.recorder.streams.clone();
         let l = layout.clone();
         let handle = std::thread::Builder::new()
@@ -401,10 +520,13 @@ impl Observer for RunTrace {
                     for rec in &streams {
                         send_block(rec, &l, &block)?;
                     }
+                    // The recorder may already be finished; then the block is just dropped.
+                    let _ = tx_spent.send(block);
                 }
                 Ok(())
             })?;
         self.worker = Some((tx, handle));
+        self.spent = Some(rx_spent);
         self.layout = Some(layout);
         self.block = self.new_block();
         Ok(())
@@ -418,47 +540,42 @@ impl Observer for RunTrace {
         let layout = self.layout.as_ref().expect("initialised");
         let b = &mut self.block;
         b.times.push(s.time_s);
-        for (i, l) in layout.links.iter().enumerate() {
-            let p = world.link_pose(l).unwrap_or_default();
-            b.poses[i].push(pose32(&p));
+        for (i, (body, offset)) in layout.link_bodies.iter().enumerate() {
+            b.poses[i].push(pose32(&(world.body_pose(*body) * *offset)));
         }
+        // In the order of CORNER_SERIES, per corner, then CHASSIS_SERIES.
         let mut k = 0;
+        let mut put = |vals: &[f64]| {
+            b.scalars[k].extend_from_slice(vals);
+            k += 1;
+        };
         for c in &s.corners {
             let d = &c.damper;
-            for v in [
-                c.damper_position_m * 1e3,
-                c.damper_velocity_m_s,
-                d.force_n,
-                d.bypass_open_fraction,
+            put(&[c.damper_position_m * 1e3]);
+            put(&[c.damper_velocity_m_s]);
+            put(&[d.force_n]);
+            put(&[d.bypass_open_fraction]);
+            put(&[
                 d.rebound_chamber_pressure_pa * 1e-6,
                 d.compression_chamber_pressure_pa * 1e-6,
-                c.tire.fx_n,
-                c.tire.fy_n,
-                c.tire.fz_n,
-                c.tire.kappa,
-                c.tire.alpha_rad.to_degrees(),
-            ] {
-                b.scalars[k].push(v);
-                k += 1;
-            }
+            ]);
+            put(&[c.tire.fx_n, c.tire.fy_n, c.tire.fz_n]);
+            put(&[c.tire.kappa]);
+            put(&[c.tire.alpha_rad.to_degrees()]);
         }
-        for v in [
-            s.accel_body_m_s2[0],
-            s.accel_body_m_s2[1],
-            s.accel_body_m_s2[2],
+        put(&s.accel_body_m_s2);
+        put(&[
             s.attitude_rad[0].to_degrees(),
             s.attitude_rad[1].to_degrees(),
-            s.attitude_rad[2].to_degrees(),
-            s.rates_body_rad_s[2].to_degrees(),
-            s.velocity_body_m_s[0],
-            s.seat_accel_body_m_s2[2],
-            s.steering_wheel_rad.to_degrees(),
-        ] {
-            b.scalars[k].push(v);
-            k += 1;
-        }
+        ]);
+        put(&[s.attitude_rad[2].to_degrees()]);
+        put(&[s.rates_body_rad_s[2].to_degrees()]);
+        put(&[s.velocity_body_m_s[0]]);
+        put(&[s.seat_accel_body_m_s2[2]]);
+        put(&[s.steering_wheel_rad.to_degrees()]);
+        debug_assert_eq!(k, b.scalars.len());
         let yaw = s.attitude_rad[2];
-        for (i, c) in s.corners.iter().enumerate() {
+        for c in &s.corners {
             let o = [
                 c.wheel_center_m[0] as f32,
                 c.wheel_center_m[1] as f32,
@@ -469,7 +586,7 @@ impl Observer for RunTrace {
                 c.tire.fx_n * yaw.cos() - c.tire.fy_n * yaw.sin(),
                 c.tire.fx_n * yaw.sin() + c.tire.fy_n * yaw.cos(),
             );
-            b.arrows[i].push((
+            b.arrows.push((
                 o,
                 [
                     (fx / 5000.0) as f32,
@@ -502,31 +619,29 @@ fn pose32(p: &rapier3d_f64::math::Pose) -> ([f32; 3], [f32; 4]) {
     )
 }
 
-const CORNER_SCALARS: [&str; 11] = [
-    "damper/position_mm",
-    "damper/velocity_m_s",
-    "damper/force_n",
-    "damper/bypass_open_fraction",
-    "damper/rebound_chamber_pressure_mpa",
-    "damper/compression_chamber_pressure_mpa",
-    "tire/fx_n",
-    "tire/fy_n",
-    "tire/fz_n",
-    "tire/slip_ratio",
-    "tire/slip_angle_deg",
+/// Plot entities of each corner and the names of their series (none: one series). Signals
+/// of one unit that are read together share an entity: every entity costs a row id and a
+/// time stamp per row in the recording, which dominate its size at full rate.
+const CORNER_SERIES: [(&str, &[&str]); 8] = [
+    ("damper/position_mm", &[]),
+    ("damper/velocity_m_s", &[]),
+    ("damper/force_n", &[]),
+    ("damper/bypass_open_fraction", &[]),
+    ("damper/chamber_pressure_mpa", &["rebound", "compression"]),
+    ("tire/force_n", &["fx", "fy", "fz"]),
+    ("tire/slip_ratio", &[]),
+    ("tire/slip_angle_deg", &[]),
 ];
 
-const CHASSIS_SCALARS: [&str; 10] = [
-    "chassis/accel/x_m_s2",
-    "chassis/accel/y_m_s2",
-    "chassis/accel/z_m_s2",
-    "chassis/attitude/roll_deg",
-    "chassis/attitude/pitch_deg",
-    "chassis/attitude/yaw_deg",
-    "chassis/yaw_rate_deg_s",
-    "chassis/speed_m_s",
-    "seat/az_m_s2",
-    "driver/steering_wheel_deg",
+/// Plot entities of the chassis, seat and driver (body-frame accelerations, kinematic).
+const CHASSIS_SERIES: [(&str, &[&str]); 7] = [
+    ("chassis/accel_m_s2", &["x", "y", "z"]),
+    ("chassis/attitude_deg", &["roll", "pitch"]),
+    ("chassis/yaw_deg", &[]),
+    ("chassis/yaw_rate_deg_s", &[]),
+    ("chassis/speed_m_s", &[]),
+    ("seat/az_m_s2", &[]),
+    ("driver/steering_wheel_deg", &[]),
 ];
 
 fn color(rgba: Option<[f64; 4]>) -> rerun::Color {
@@ -560,20 +675,20 @@ fn blueprint(corners: &[String], scene_origin: &str) -> rerun::blueprint::Bluepr
                 .into(),
         );
         plots.push(
-            TimeSeriesView::new(format!("{c} tyre load [N]"))
-                .with_origin(format!("plots/{c}/tire/fz_n"))
+            TimeSeriesView::new(format!("{c} tyre forces fx, fy, fz (load) [N]"))
+                .with_origin(format!("plots/{c}/tire/force_n"))
                 .into(),
         );
     }
     let chassis: Vec<ContainerLike> = vec![
-        TimeSeriesView::new("roll [deg]")
-            .with_origin("plots/chassis/attitude/roll_deg")
+        TimeSeriesView::new("roll and pitch [deg]")
+            .with_origin("plots/chassis/attitude_deg")
             .into(),
         TimeSeriesView::new("seat vertical acceleration [m/s²]")
             .with_origin("plots/seat/az_m_s2")
             .into(),
-        TimeSeriesView::new("lateral acceleration [m/s²]")
-            .with_origin("plots/chassis/accel/y_m_s2")
+        TimeSeriesView::new("chassis acceleration x, y, z [m/s²]")
+            .with_origin("plots/chassis/accel_m_s2")
             .into(),
     ];
     rerun::blueprint::Blueprint::new(Horizontal::new([

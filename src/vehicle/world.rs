@@ -361,8 +361,20 @@ impl VehicleWorld {
     /// Pose of a URDF link in the world (merged links follow their body; steering and
     /// wheel spin are not shown in the link pose).
     pub fn link_pose(&self, link: &str) -> Option<Pose> {
+        let (h, offset) = self.link_body(link)?;
+        Some(self.body_pose(h) * offset)
+    }
+
+    /// The rigid body carrying a URDF link and the link's fixed pose in that body, for
+    /// callers that look the same link up every step (then [`Self::body_pose`] `* offset`).
+    pub fn link_body(&self, link: &str) -> Option<(RigidBodyHandle, Pose)> {
         let h = self.model.bodies.get(link)?;
-        Some(*self.world.bodies[*h].position() * self.model.link_offsets[link])
+        Some((*h, self.model.link_offsets[link]))
+    }
+
+    /// World pose of a rigid body of this vehicle.
+    pub fn body_pose(&self, body: RigidBodyHandle) -> Pose {
+        *self.world.bodies[body].position()
     }
 
     /// Wheel centre of each corner, world, m.
