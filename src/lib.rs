@@ -17,6 +17,7 @@ pub mod bench;
 pub mod cli;
 pub mod damper;
 pub mod driver;
+pub mod input;
 pub mod metrics;
 pub mod plot;
 pub mod road;

@@ -18,6 +18,7 @@ use super::oil::OilSpec;
 use super::passive::{AsymmetricLinear, Digressive, FvTable, Linear};
 use super::plate::AnnularPlate;
 use super::vsa::{BypassMode, RodFriction, VsaDamper, VsaParams};
+use crate::input::InputError;
 
 /// The shipped VSA parameter file, relative to the repository root.
 pub const DEFAULT_VSA_FILE: &str = "vehicles/dampers/vsa_li2018.toml";
@@ -25,34 +26,9 @@ pub const DEFAULT_VSA_FILE: &str = "vehicles/dampers/vsa_li2018.toml";
 /// Errors from loading a damper.
 #[derive(Debug, thiserror::Error)]
 pub enum DamperError {
-    /// The file could not be read.
-    #[error("{path}: cannot read: {source}")]
-    Io {
-        /// File.
-        path: PathBuf,
-        /// Cause.
-        source: std::io::Error,
-    },
-    /// The file is not valid TOML/CSV, or has unknown, missing or mistyped keys.
-    #[error("{path}: {message}")]
-    Parse {
-        /// File.
-        path: PathBuf,
-        /// What the parser said (with line and key).
-        message: String,
-    },
-    /// A value is out of its physical range.
-    #[error("{path}: key `{key}` = {value}: {reason}")]
-    Invalid {
-        /// File.
-        path: PathBuf,
-        /// Dotted key.
-        key: String,
-        /// Offending value.
-        value: String,
-        /// Why it is rejected.
-        reason: String,
-    },
+    /// The file cannot be read, is malformed, or holds a value out of range.
+    #[error(transparent)]
+    Input(#[from] crate::input::InputError),
     /// A damper name on the command line that is neither a known name nor a file.
     #[error(
         "unknown damper `{0}`: use vsa, passive_soft, passive_hard, linear:N_S_PER_M, MODE:FILE.toml, or a .toml/.csv file"
@@ -229,12 +205,12 @@ struct Check<'a> {
 
 impl Check<'_> {
     fn fail(&self, key: &str, value: impl ToString, reason: &str) -> DamperError {
-        DamperError::Invalid {
+        DamperError::Input(InputError::Invalid {
             path: self.path.to_path_buf(),
             key: key.to_string(),
             value: value.to_string(),
             reason: reason.to_string(),
-        }
+        })
     }
     fn finite(&self, key: &str, v: f64) -> Result<f64, DamperError> {
         if v.is_finite() {
@@ -314,17 +290,19 @@ impl Check<'_> {
 }
 
 fn read(path: &Path) -> Result<String, DamperError> {
-    std::fs::read_to_string(path).map_err(|source| DamperError::Io {
-        path: path.to_path_buf(),
-        source,
+    std::fs::read_to_string(path).map_err(|source| {
+        DamperError::Input(InputError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
     })
 }
 
 fn parse_err(path: &Path, e: impl std::fmt::Display) -> DamperError {
-    DamperError::Parse {
+    DamperError::Input(InputError::Parse {
         path: path.to_path_buf(),
         message: e.to_string().trim_end().to_string(),
-    }
+    })
 }
 
 /// Read and validate a VSA parameter file.
@@ -336,12 +314,12 @@ pub fn load_vsa_params(path: &Path) -> Result<VsaParams, DamperError> {
 pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperError> {
     let kind: KindOnly = toml::from_str(text).map_err(|e| parse_err(path, e))?;
     if kind.kind != "vsa" {
-        return Err(DamperError::Invalid {
+        return Err(DamperError::Input(InputError::Invalid {
             path: path.to_path_buf(),
             key: "kind".into(),
             value: format!("\"{}\"", kind.kind),
             reason: "a VSA parameter file must have kind = \"vsa\"".into(),
-        });
+        }));
     }
     let raw: RawVsa = toml::from_str(text).map_err(|e| parse_err(path, e))?;
     let _ = raw.description;
@@ -523,9 +501,11 @@ fn load_fv_csv(path: &Path, name: String) -> Result<FvTable, DamperError> {
         headers
             .iter()
             .position(|h| h.trim() == want)
-            .ok_or_else(|| DamperError::Parse {
-                path: path.to_path_buf(),
-                message: format!("missing column `{want}` (need velocity_m_s,force_n)"),
+            .ok_or_else(|| {
+                DamperError::Input(InputError::Parse {
+                    path: path.to_path_buf(),
+                    message: format!("missing column `{want}` (need velocity_m_s,force_n)"),
+                })
             })
     };
     let (iv, iforce) = (col("velocity_m_s")?, col("force_n")?);
@@ -537,38 +517,40 @@ fn load_fv_csv(path: &Path, name: String) -> Result<FvTable, DamperError> {
             s.parse::<f64>()
                 .ok()
                 .filter(|x| x.is_finite())
-                .ok_or_else(|| DamperError::Invalid {
-                    path: path.to_path_buf(),
-                    key: format!("row {} `{key}`", row + 2),
-                    value: format!("\"{s}\""),
-                    reason: "not a finite number".into(),
+                .ok_or_else(|| {
+                    DamperError::Input(InputError::BadElement {
+                        path: path.to_path_buf(),
+                        element: format!("row {} `{key}`", row + 2),
+                        value: format!("\"{s}\""),
+                        reason: "not a finite number".into(),
+                    })
                 })
         };
         v.push(num(iv, "velocity_m_s")?);
         f.push(num(iforce, "force_n")?);
     }
     if v.len() < 2 {
-        return Err(DamperError::Parse {
+        return Err(DamperError::Input(InputError::Parse {
             path: path.to_path_buf(),
             message: "an F–V table needs at least two rows".into(),
-        });
+        }));
     }
     for i in 1..v.len() {
         if v[i] <= v[i - 1] {
-            return Err(DamperError::Invalid {
+            return Err(DamperError::Input(InputError::BadElement {
                 path: path.to_path_buf(),
-                key: format!("row {} `velocity_m_s`", i + 2),
+                element: format!("row {} `velocity_m_s`", i + 2),
                 value: v[i].to_string(),
                 reason: "velocities must increase strictly".into(),
-            });
+            }));
         }
         if f[i] < f[i - 1] {
-            return Err(DamperError::Invalid {
+            return Err(DamperError::Input(InputError::BadElement {
                 path: path.to_path_buf(),
-                key: format!("row {} `force_n`", i + 2),
+                element: format!("row {} `force_n`", i + 2),
                 value: f[i].to_string(),
                 reason: "a passive damper's force cannot fall as velocity rises".into(),
-            });
+            }));
         }
     }
     Ok(FvTable {
@@ -625,12 +607,12 @@ impl std::str::FromStr for DamperSpec {
             if head == "linear" {
                 return match tail.parse::<f64>() {
                     Ok(c) if c.is_finite() && c >= 0.0 => Ok(Self::Linear(c)),
-                    _ => Err(DamperError::Invalid {
+                    _ => Err(DamperError::Input(InputError::Invalid {
                         path: PathBuf::from("<command line>"),
                         key: "linear".into(),
                         value: tail.into(),
                         reason: "expected a non-negative damping coefficient in N·s/m".into(),
-                    }),
+                    })),
                 };
             }
             if let Some(mode) = mode_of(head) {

@@ -15,7 +15,7 @@
 //! height_m = 0.05
 //! ```
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::Deserialize;
 
@@ -24,37 +24,7 @@ use super::obstacle::{Obstacle, ObstacleShape};
 use super::{RoadModel, Surface, TrackProfile};
 
 /// Errors from loading a road.
-#[derive(Debug, thiserror::Error)]
-pub enum RoadError {
-    /// Cannot read.
-    #[error("{path}: cannot read: {source}")]
-    Io {
-        /// File.
-        path: PathBuf,
-        /// Cause.
-        source: std::io::Error,
-    },
-    /// Not valid TOML / CSV or unknown / missing keys.
-    #[error("{path}: {message}")]
-    Parse {
-        /// File.
-        path: PathBuf,
-        /// Parser message.
-        message: String,
-    },
-    /// A value out of range.
-    #[error("{path}: key `{key}` = {value}: {reason}")]
-    Invalid {
-        /// File.
-        path: PathBuf,
-        /// Key.
-        key: String,
-        /// Value.
-        value: String,
-        /// Why.
-        reason: String,
-    },
-}
+pub type RoadError = crate::input::InputError;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]

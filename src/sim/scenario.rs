@@ -7,37 +7,7 @@ use serde::Deserialize;
 use crate::driver::{Path as DrivePath, SpeedProgram, SteeringProgram};
 
 /// Errors from loading a scenario.
-#[derive(Debug, thiserror::Error)]
-pub enum ScenarioError {
-    /// Cannot read.
-    #[error("{path}: cannot read: {source}")]
-    Io {
-        /// File.
-        path: PathBuf,
-        /// Cause.
-        source: std::io::Error,
-    },
-    /// Bad TOML, unknown or missing keys, bad override.
-    #[error("{path}: {message}")]
-    Parse {
-        /// File.
-        path: PathBuf,
-        /// Message.
-        message: String,
-    },
-    /// Value out of range.
-    #[error("{path}: key `{key}` = {value}: {reason}")]
-    Invalid {
-        /// File.
-        path: PathBuf,
-        /// Key.
-        key: String,
-        /// Value.
-        value: String,
-        /// Why.
-        reason: String,
-    },
-}
+pub type ScenarioError = crate::input::InputError;
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -12,7 +12,7 @@
 //! Reference data: Pacejka, "Tyre and Vehicle Dynamics", 2nd ed. (2006), Table A3.1
 //! (205/60R15), as restated in `../shared/notes/references.md`.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::Deserialize;
 
@@ -86,37 +86,7 @@ pub struct TireParams {
 }
 
 /// Errors from loading a tyre file.
-#[derive(Debug, thiserror::Error)]
-pub enum TireError {
-    /// Cannot read.
-    #[error("{path}: cannot read: {source}")]
-    Io {
-        /// File.
-        path: PathBuf,
-        /// Cause.
-        source: std::io::Error,
-    },
-    /// Bad TOML or keys.
-    #[error("{path}: {message}")]
-    Parse {
-        /// File.
-        path: PathBuf,
-        /// Parser message.
-        message: String,
-    },
-    /// Value out of range.
-    #[error("{path}: key `{key}` = {value}: {reason}")]
-    Invalid {
-        /// File.
-        path: PathBuf,
-        /// Key.
-        key: String,
-        /// Value.
-        value: f64,
-        /// Why.
-        reason: String,
-    },
-}
+pub type TireError = crate::input::InputError;
 
 impl TireParams {
     /// Load and validate a tyre file.
@@ -147,7 +117,7 @@ impl TireParams {
                 return Err(TireError::Invalid {
                     path: path.to_path_buf(),
                     key: k.into(),
-                    value: v,
+                    value: v.to_string(),
                     reason: "must be a positive number".into(),
                 });
             }
@@ -163,7 +133,7 @@ impl TireParams {
                 return Err(TireError::Invalid {
                     path: path.to_path_buf(),
                     key: k.into(),
-                    value: v,
+                    value: v.to_string(),
                     reason: "must not be negative".into(),
                 });
             }

@@ -8,6 +8,7 @@ use serde::Deserialize;
 use super::VehicleError;
 use super::urdf::{UrdfJointKind, UrdfModel};
 use crate::damper::DamperSpec;
+use crate::input::InputError;
 use crate::tire::TireParams;
 
 /// Corner identifiers.
@@ -175,20 +176,26 @@ pub struct VehicleConfig {
 impl VehicleConfig {
     /// Load `vehicle.toml` and its URDF, dampers and tyres.
     pub fn load(path: &Path) -> Result<Self, VehicleError> {
-        let text = std::fs::read_to_string(path).map_err(|source| VehicleError::Io {
-            path: path.to_path_buf(),
-            source,
+        let text = std::fs::read_to_string(path).map_err(|source| {
+            VehicleError::Input(InputError::Io {
+                path: path.to_path_buf(),
+                source,
+            })
         })?;
-        let raw: RawVehicle = toml::from_str(&text).map_err(|e| VehicleError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().into(),
+        let raw: RawVehicle = toml::from_str(&text).map_err(|e| {
+            VehicleError::Input(InputError::Parse {
+                path: path.to_path_buf(),
+                message: e.to_string().trim_end().into(),
+            })
         })?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let bad = |element: &str, value: String, reason: &str| VehicleError::Invalid {
-            path: path.to_path_buf(),
-            element: element.to_string(),
-            value,
-            reason: reason.to_string(),
+        let bad = |element: &str, value: String, reason: &str| {
+            VehicleError::Input(InputError::BadElement {
+                path: path.to_path_buf(),
+                element: element.to_string(),
+                value,
+                reason: reason.to_string(),
+            })
         };
         let pos = |element: &str, v: f64| {
             if v.is_finite() && v > 0.0 {

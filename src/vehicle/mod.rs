@@ -7,48 +7,19 @@ mod config;
 pub mod urdf;
 mod world;
 
-use std::path::PathBuf;
-
 pub use config::{CornerConfig, CornerId, VehicleConfig};
 pub use world::{CornerInputs, CornerOutput, Ground, StepOutput, VehicleWorld};
 
 /// Errors from loading or running a vehicle.
 #[derive(Debug, thiserror::Error)]
 pub enum VehicleError {
-    /// Cannot read a file.
-    #[error("{path}: cannot read: {source}")]
-    Io {
-        /// File.
-        path: PathBuf,
-        /// Cause.
-        source: std::io::Error,
-    },
-    /// Malformed file.
-    #[error("{path}: {message}")]
-    Parse {
-        /// File.
-        path: PathBuf,
-        /// Parser message.
-        message: String,
-    },
-    /// An element with a bad value or a dangling name.
-    #[error("{path}: {element} = {value}: {reason}")]
-    Invalid {
-        /// File.
-        path: PathBuf,
-        /// Element or key.
-        element: String,
-        /// Value.
-        value: String,
-        /// Why.
-        reason: String,
-    },
+    /// A file (vehicle, URDF, tyre) cannot be read, is malformed, or holds a bad value or a
+    /// dangling name.
+    #[error(transparent)]
+    Input(#[from] crate::input::InputError),
     /// A damper file of a corner.
     #[error(transparent)]
     Damper(#[from] crate::damper::DamperError),
-    /// A tyre file of a corner.
-    #[error(transparent)]
-    Tire(#[from] crate::tire::TireError),
     /// The simulation produced a non-finite state.
     #[error(
         "non-finite state of `{body}` at t = {time_s:.4} s (the step diverged; try a smaller step)"

@@ -10,6 +10,7 @@ use rapier3d_f64::glamx::{DMat3, DQuat, DVec3, EulerRot};
 use rapier3d_f64::prelude::*;
 
 use super::VehicleError;
+use crate::input::InputError;
 
 /// Visual or collision geometry of a link, in the link frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -154,19 +155,25 @@ fn geometry(g: &urdf_rs::Geometry) -> LinkGeometry {
 impl UrdfModel {
     /// Read and validate a URDF file.
     pub fn load(path: &Path) -> Result<Self, VehicleError> {
-        let text = std::fs::read_to_string(path).map_err(|source| VehicleError::Io {
-            path: path.to_path_buf(),
-            source,
+        let text = std::fs::read_to_string(path).map_err(|source| {
+            VehicleError::Input(InputError::Io {
+                path: path.to_path_buf(),
+                source,
+            })
         })?;
-        let robot = urdf_rs::read_from_string(&text).map_err(|e| VehicleError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string(),
+        let robot = urdf_rs::read_from_string(&text).map_err(|e| {
+            VehicleError::Input(InputError::Parse {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })
         })?;
-        let bad = |element: String, value: String, reason: &str| VehicleError::Invalid {
-            path: path.to_path_buf(),
-            element,
-            value,
-            reason: reason.to_string(),
+        let bad = |element: String, value: String, reason: &str| {
+            VehicleError::Input(InputError::BadElement {
+                path: path.to_path_buf(),
+                element,
+                value,
+                reason: reason.to_string(),
+            })
         };
         let mut links = HashMap::new();
         for l in &robot.links {
