@@ -7,12 +7,12 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum InputError {
     /// The file could not be read.
-    #[error("{path}: cannot read: {source}")]
+    #[error("{path}: cannot read: {cause}")]
     Io {
         /// File.
         path: PathBuf,
-        /// Cause.
-        source: std::io::Error,
+        /// Cause (in the message, not repeated as an error source).
+        cause: std::io::Error,
     },
     /// Not valid TOML/CSV/XML, or unknown, missing or mistyped keys.
     #[error("{path}: {message}")]
@@ -47,4 +47,12 @@ pub enum InputError {
         /// Why it is rejected.
         reason: String,
     },
+}
+
+/// Read a whole text file, naming it if that fails.
+pub fn read_text(path: &std::path::Path) -> Result<String, InputError> {
+    std::fs::read_to_string(path).map_err(|cause| InputError::Io {
+        path: path.to_path_buf(),
+        cause,
+    })
 }

@@ -289,15 +289,6 @@ impl Check<'_> {
     }
 }
 
-fn read(path: &Path) -> Result<String, DamperError> {
-    std::fs::read_to_string(path).map_err(|source| {
-        DamperError::Input(InputError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    })
-}
-
 fn parse_err(path: &Path, e: impl std::fmt::Display) -> DamperError {
     DamperError::Input(InputError::Parse {
         path: path.to_path_buf(),
@@ -307,7 +298,7 @@ fn parse_err(path: &Path, e: impl std::fmt::Display) -> DamperError {
 
 /// Read and validate a VSA parameter file.
 pub fn load_vsa_params(path: &Path) -> Result<VsaParams, DamperError> {
-    parse_vsa_params(&read(path)?, path)
+    parse_vsa_params(&crate::input::read_text(path)?, path)
 }
 
 /// Validate VSA parameters from TOML text; `path` names the source in errors.
@@ -494,7 +485,7 @@ pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperErro
 }
 
 fn load_fv_csv(path: &Path, name: String) -> Result<FvTable, DamperError> {
-    let text = read(path)?;
+    let text = crate::input::read_text(path)?;
     let mut rdr = csv::Reader::from_reader(text.as_bytes());
     let headers = rdr.headers().map_err(|e| parse_err(path, e))?.clone();
     let col = |want: &str| {
@@ -672,7 +663,7 @@ pub fn load_damper(
             if path.extension().is_some_and(|e| e == "csv") {
                 return Ok(Box::new(load_fv_csv(path, stem)?));
             }
-            let text = read(path)?;
+            let text = crate::input::read_text(path)?;
             let kind: KindOnly = toml::from_str(&text).map_err(|e| parse_err(path, e))?;
             let c = Check { path };
             match kind.kind.as_str() {

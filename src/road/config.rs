@@ -167,10 +167,7 @@ fn finite(path: &Path, key: &str, v: f64) -> Result<f64, RoadError> {
 
 /// Load a road file.
 pub fn load_road(path: &Path) -> Result<RoadModel, RoadError> {
-    let text = std::fs::read_to_string(path).map_err(|source| RoadError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::input::read_text(path)?;
     parse_road(&text, path)
 }
 
@@ -367,10 +364,7 @@ fn surface(raw: RawSurface, path: &Path, depth: usize) -> Result<Surface, RoadEr
                 }
                 last = start;
                 let sub = path.parent().unwrap_or(Path::new(".")).join(&s.file);
-                let text = std::fs::read_to_string(&sub).map_err(|source| RoadError::Io {
-                    path: sub.clone(),
-                    source,
-                })?;
+                let text = crate::input::read_text(&sub)?;
                 let raw: RawRoad = toml::from_str(&text).map_err(|e| RoadError::Parse {
                     path: sub.clone(),
                     message: e.to_string().trim_end().into(),
@@ -384,10 +378,7 @@ fn surface(raw: RawSurface, path: &Path, depth: usize) -> Result<Surface, RoadEr
 
 /// Load a two-track CSV profile with columns `x_m,z_left_m,z_right_m`.
 pub fn load_csv_profile(path: &Path, track_width_m: f64) -> Result<TrackProfile, RoadError> {
-    let text = std::fs::read_to_string(path).map_err(|source| RoadError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::input::read_text(path)?;
     let mut rdr = csv::Reader::from_reader(text.as_bytes());
     let headers = rdr
         .headers()

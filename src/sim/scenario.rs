@@ -194,10 +194,7 @@ pub fn apply_override(table: &mut toml::Table, key: &str, value: &str) -> Result
 impl Scenario {
     /// Load a scenario with `overrides` (`key=value`) applied.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::input::read_text(path)?;
         let perr = |m: String| ScenarioError::Parse {
             path: path.to_path_buf(),
             message: m,

@@ -91,10 +91,7 @@ pub type TireError = crate::input::InputError;
 impl TireParams {
     /// Load and validate a tyre file.
     pub fn load(path: &Path) -> Result<Self, TireError> {
-        let text = std::fs::read_to_string(path).map_err(|source| TireError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::input::read_text(path)?;
         let p: Self = toml::from_str(&text).map_err(|e| TireError::Parse {
             path: path.to_path_buf(),
             message: e.to_string().trim_end().into(),

@@ -176,12 +176,7 @@ pub struct VehicleConfig {
 impl VehicleConfig {
     /// Load `vehicle.toml` and its URDF, dampers and tyres.
     pub fn load(path: &Path) -> Result<Self, VehicleError> {
-        let text = std::fs::read_to_string(path).map_err(|source| {
-            VehicleError::Input(InputError::Io {
-                path: path.to_path_buf(),
-                source,
-            })
-        })?;
+        let text = crate::input::read_text(path)?;
         let raw: RawVehicle = toml::from_str(&text).map_err(|e| {
             VehicleError::Input(InputError::Parse {
                 path: path.to_path_buf(),

@@ -155,12 +155,7 @@ fn geometry(g: &urdf_rs::Geometry) -> LinkGeometry {
 impl UrdfModel {
     /// Read and validate a URDF file.
     pub fn load(path: &Path) -> Result<Self, VehicleError> {
-        let text = std::fs::read_to_string(path).map_err(|source| {
-            VehicleError::Input(InputError::Io {
-                path: path.to_path_buf(),
-                source,
-            })
-        })?;
+        let text = crate::input::read_text(path)?;
         let robot = urdf_rs::read_from_string(&text).map_err(|e| {
             VehicleError::Input(InputError::Parse {
                 path: path.to_path_buf(),
