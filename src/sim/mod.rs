@@ -202,13 +202,7 @@ pub fn start_pose(vehicle: &VehicleConfig, road: &dyn Road, x_m: f64) -> Pose {
     // radius less a nominal static deflection.
     let mut dz: f64 = 0.0;
     for c in &vehicle.corners {
-        let j = vehicle
-            .urdf
-            .joints
-            .iter()
-            .find(|j| j.name == c.suspension_joint)
-            .expect("validated");
-        let wheel = zero[&j.child];
+        let wheel = zero[vehicle.carrier_link(c)];
         let static_defl = 0.06 * c.tire.unloaded_radius_m;
         dz = dz.max(
             chassis.translation.z - wheel.translation.z + c.tire.unloaded_radius_m - static_defl,
@@ -255,13 +249,10 @@ pub fn axle_positions(vehicle: &VehicleConfig) -> (f64, f64) {
         .corners
         .iter()
         .map(|c| {
-            let j = vehicle
-                .urdf
-                .joints
-                .iter()
-                .find(|j| j.name == c.suspension_joint)
-                .expect("validated");
-            (c.id.is_front(), zero[&j.child].translation.x - cx)
+            (
+                c.id.is_front(),
+                zero[vehicle.carrier_link(c)].translation.x - cx,
+            )
         })
         .collect();
     let avg = |front: bool| {

@@ -109,13 +109,7 @@ pub fn settle_statics(
     }
     let mut corners = std::collections::BTreeMap::new();
     for (c, o) in cfg.corners.iter().zip(&out.corners) {
-        let carrier = &cfg
-            .urdf
-            .joints
-            .iter()
-            .find(|j| j.name == c.suspension_joint)
-            .expect("validated")
-            .child;
+        let carrier = cfg.carrier_link(c);
         let center = dampers[corners.len()]
             .bypass_span_m()
             .map_or(0.0, |(lo, hi)| 0.5 * (lo + hi));

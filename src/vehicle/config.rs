@@ -378,6 +378,18 @@ impl VehicleConfig {
         self.urdf.links.values().map(|l| l.mass_kg).sum()
     }
 
+    /// The wheel-carrier link of a corner: the child of its suspension joint (validated at
+    /// load).
+    pub fn carrier_link(&self, corner: &CornerConfig) -> &str {
+        &self
+            .urdf
+            .joints
+            .iter()
+            .find(|j| j.name == corner.suspension_joint)
+            .expect("suspension joint validated at load")
+            .child
+    }
+
     /// Does the chassis hang on a guide joint from a fixed root (quarter car)?
     pub fn is_guided(&self) -> bool {
         self.urdf.root != self.chassis_link
