@@ -263,14 +263,9 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
         &bars,
     )?;
     let every = (runs[0].samples.len() / 4000).max(1);
-    let overlay = |f: &dyn Fn(&Sample) -> f64,
-                   name: &str,
-                   title: &str,
-                   ylabel: &str,
-                   bands: &[Band]|
-     -> anyhow::Result<()> {
-        let series: Vec<Series> = runs
-            .iter()
+    // One series per run of a signal against time, thinned to about 4000 points.
+    let per_run = |f: &dyn Fn(&Sample) -> f64| -> Vec<Series> {
+        runs.iter()
             .map(|r| {
                 Series::new(
                     r.name.clone(),
@@ -281,8 +276,22 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
                         .collect(),
                 )
             })
-            .collect();
-        line_plot(&out.join(name), title, "time [s]", ylabel, &series, bands)
+            .collect()
+    };
+    let overlay = |f: &dyn Fn(&Sample) -> f64,
+                   name: &str,
+                   title: &str,
+                   ylabel: &str,
+                   bands: &[Band]|
+     -> anyhow::Result<()> {
+        line_plot(
+            &out.join(name),
+            title,
+            "time [s]",
+            ylabel,
+            &per_run(f),
+            bands,
+        )
     };
     overlay(
         &|s| s.seat_accel_body_m_s2[2],
@@ -312,18 +321,8 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
         })
         .unwrap_or(0);
     let cid = runs[0].corners[k].clone();
-    let span_series: Vec<Series> = runs
-        .iter()
-        .map(|r| {
-            Series::new(
-                r.name.clone(),
-                r.samples
-                    .iter()
-                    .step_by(every)
-                    .map(|s| (s.time_s, s.corners[k].damper_position_m * 1e3))
-                    .collect(),
-            )
-        })
+    let span_series: Vec<Series> = per_run(&|s| s.corners[k].damper_position_m * 1e3)
+        .into_iter()
         .chain(
             runs.iter()
                 .find_map(|r| r.spans[k])
