@@ -9,7 +9,7 @@ use proptest::prelude::*;
 use vsasim::bench::{
     self, BenchMode, SineTest, fv_curve, groove_sensitivity, mode_center_m, run_cycle,
 };
-use vsasim::damper::{BypassMode, Damper, ValveOpening, ValveTopology, VsaDamper};
+use vsasim::damper::{BypassMode, Damper, DamperState, ValveOpening, ValveTopology, VsaDamper};
 
 const PI: f64 = std::f64::consts::PI;
 
@@ -277,13 +277,17 @@ fn force_stroke_loops_are_closed_smooth_and_balance_energy() {
         );
         // Energy: the loop area ∮F dx equals ∫F·v dt (two quadratures of the same work),
         // and the gas force, being conservative, does no net work over the cycle.
-        let area: f64 = cycle
-            .windows(2)
-            .map(|w| {
-                0.5 * (w[0].state.force_n + w[1].state.force_n)
-                    * (w[1].displacement_m - w[0].displacement_m)
-            })
-            .sum();
+        // ∮F dx by the trapezoid rule, for the force picked by `f`.
+        let loop_work = |f: &dyn Fn(&DamperState) -> f64| -> f64 {
+            cycle
+                .windows(2)
+                .map(|w| {
+                    0.5 * (f(&w[0].state) + f(&w[1].state))
+                        * (w[1].displacement_m - w[0].displacement_m)
+                })
+                .sum()
+        };
+        let area = loop_work(&|s| s.force_n);
         let power: f64 = cycle
             .windows(2)
             .map(|w| {
@@ -296,13 +300,7 @@ fn force_stroke_loops_are_closed_smooth_and_balance_energy() {
             (area / power - 1.0).abs() < 5e-3,
             "loop area {area} J vs power integral {power} J"
         );
-        let gas: f64 = cycle
-            .windows(2)
-            .map(|w| {
-                0.5 * (w[0].state.gas_force_n + w[1].state.gas_force_n)
-                    * (w[1].displacement_m - w[0].displacement_m)
-            })
-            .sum();
+        let gas = loop_work(&|s| s.gas_force_n);
         assert!(gas.abs() < 1e-9 * area.abs());
         assert!(power > 0.0);
     }
