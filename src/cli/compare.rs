@@ -150,6 +150,9 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
     });
     let wall = t0.elapsed().as_secs_f64();
     let runs: Vec<RunOut> = results.into_iter().collect::<anyhow::Result<_>>()?;
+    if let Some(r) = &recorder {
+        r.flush()?;
+    }
     let sum_single: f64 = runs
         .iter()
         .map(|r| r.metrics["wall_time_s"].as_f64().unwrap_or(0.0))

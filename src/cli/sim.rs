@@ -100,22 +100,24 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
         setup.scenario.dt_s,
     )?;
     let recording = a.telemetry.wants_recording();
+    let mut recorder = None;
     let mut trace = if recording {
-        let recorder = crate::telemetry::Recorder::open(
+        let rec = crate::telemetry::Recorder::open(
             &a.telemetry.target(),
             &format!("{}-{}", setup.scenario.name, setup.damper_name),
         )?;
+        recorder = Some(rec.clone());
         let corners: Vec<String> = setup
             .vehicle
             .corners
             .iter()
             .map(|c| c.id.as_str().to_string())
             .collect();
-        recorder.send_blueprint(&corners, "/")?;
+        rec.send_blueprint(&corners, "/")?;
         Some(crate::telemetry::RunTrace::new(
             setup.damper_name.clone(),
             a.telemetry.every(setup.scenario.dt_s)?,
-            recorder,
+            rec,
             "",
             None,
             0.0,
@@ -131,6 +133,9 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     let metrics = crate::sim::report::run_metrics(&setup, &r);
     if let Some(t) = trace {
         t.finish(&metrics)?;
+    }
+    if let Some(r) = &recorder {
+        r.flush()?;
     }
     std::fs::write(
         out.join("metrics.json"),

@@ -335,7 +335,8 @@ impl RunTrace {
         Ok(())
     }
 
-    /// Log the run's metrics, wait for the sender thread, and flush.
+    /// Log the run's metrics and wait for the sender thread. The recording is complete once
+    /// its [`Recorder`] is flushed, which the recorder's owner does once for all its runs.
     pub fn finish(mut self, metrics: &serde_json::Value) -> anyhow::Result<()> {
         if let Some((tx, h)) = self.worker.take() {
             drop(tx);
@@ -355,7 +356,7 @@ impl RunTrace {
                 )),
             )?;
         }
-        self.recorder.flush()
+        Ok(())
     }
 }
 
