@@ -19,6 +19,7 @@ pub mod damper;
 pub mod driver;
 pub mod input;
 pub mod metrics;
+pub mod output;
 pub mod plot;
 pub mod road;
 pub mod sim;

@@ -95,6 +95,19 @@ pub fn line_plot(
     series: &[Series],
     bands: &[Band],
 ) -> anyhow::Result<()> {
+    crate::output::write_with(path, |p| {
+        draw_lines(p, title, x_label, y_label, series, bands)
+    })
+}
+
+fn draw_lines(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    bands: &[Band],
+) -> anyhow::Result<()> {
     register_font();
     let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
     root.fill(&WHITE)?;
@@ -136,6 +149,16 @@ pub fn line_plot(
 
 /// Grouped bar chart: for each category, one bar per series (values as given).
 pub fn bar_plot(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    categories: &[String],
+    series: &[(String, Vec<f64>)],
+) -> anyhow::Result<()> {
+    crate::output::write_with(path, |p| draw_bars(p, title, y_label, categories, series))
+}
+
+fn draw_bars(
     path: &Path,
     title: &str,
     y_label: &str,

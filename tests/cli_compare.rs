@@ -57,7 +57,8 @@ fn run_metrics_are_grouped_and_a_recording_is_written() {
         "run",
         "scenarios/step_steer_80kph.toml",
         "--set",
-        "duration_s=3",
+        // 2.5 s after the step: the step-steer figures need 2 s to a steady state.
+        "duration_s=3.5",
         "--out",
         out.to_str().unwrap(),
         "--rrd",

@@ -87,7 +87,7 @@ fn wheels_stay_above_the_road_over_bumps_and_potholes() {
         let r0 = setup.vehicle.corners[0].tire.unloaded_radius_m;
         let mut min_clear = f64::INFINITY;
         let mut max_load: f64 = 0.0;
-        for s in &r.samples {
+        for s in r.record.samples() {
             for c in &s.corners {
                 min_clear = min_clear.min(c.wheel_center_m[2] - c.road_height_m);
                 max_load = max_load.max(c.tire.fz_n);

@@ -225,7 +225,7 @@ fn low_lateral_acceleration_yaw_gain_matches_the_bicycle_model() {
     sc.csv_rate_hz = 10.0;
     let setup = RunSetup::load(sc, None).unwrap();
     let r = run(&setup, &mut [], false).unwrap();
-    let last = r.samples.last().unwrap();
+    let last = r.record.samples().last().unwrap();
     let cfg = &setup.vehicle;
     let st = settle_statics(cfg, None, 2.0).unwrap();
     let tire = &cfg.corners[0].tire;
@@ -264,7 +264,8 @@ fn same_seed_same_result() {
     let ra = run(&a, &mut [], false).unwrap();
     let rb = run(&b, &mut [], false).unwrap();
     assert_eq!(
-        ra.samples, rb.samples,
+        ra.record.samples(),
+        rb.record.samples(),
         "two runs of the same scenario differ"
     );
     let _ = DamperSpec::Linear(0.0);

@@ -6,7 +6,7 @@ use anyhow::Context;
 use clap::Args;
 use serde_json::{Map, Value, json};
 
-use super::ensure_dir;
+use crate::output::OutputDir;
 use crate::plot::{Band, Series, bar_plot, line_plot};
 use crate::sim::report::run_metrics;
 use crate::sim::{Observer, RunSetup, Sample, Scenario, run};
@@ -50,6 +50,17 @@ pub const KEY_METRICS: [(&str, &str); 11] = [
     ("/road_holding/min_tire_load_n", "min tyre load [N]"),
 ];
 
+/// What `compare` writes (removed first, see [`OutputDir::prepare`]).
+const COMPARE_OUTPUTS: [&str; 5] = [
+    "comparison.json",
+    "comparison.md",
+    "metrics_bars.png",
+    "seat_accel_z.png",
+    "roll.png",
+];
+/// Per-corner plots of `compare`, by prefix.
+const COMPARE_OUTPUT_PREFIXES: [&str; 3] = ["damper_position_", "damper_force_", "tire_load_"];
+
 struct RunOut {
     name: String,
     metrics: Value,
@@ -59,7 +70,7 @@ struct RunOut {
 }
 
 fn pct(a: f64, b: f64) -> String {
-    if b.abs() < 1e-12 {
+    if !(a.is_finite() && b.is_finite()) || b.abs() < 1e-12 {
         "–".into()
     } else {
         format!("{:+.1} %", (a - b) / b * 100.0)
@@ -70,7 +81,18 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
     if a.dampers.is_empty() {
         anyhow::bail!("--dampers: name at least one damper");
     }
-    let out = ensure_dir(&a.out)?;
+    for (i, d) in a.dampers.iter().enumerate() {
+        if d.trim().is_empty() {
+            anyhow::bail!("--dampers: entry {} is empty", i + 1);
+        }
+        if let Some(j) = a.dampers[..i].iter().position(|e| e.trim() == d.trim()) {
+            anyhow::bail!(
+                "--dampers: `{d}` is named twice (entries {} and {}); each run needs its own damper",
+                j + 1,
+                i + 1
+            );
+        }
+    }
     let scenario = Scenario::load(&a.scenario, &a.set)?;
     let mut setups = Vec::new();
     for d in &a.dampers {
@@ -78,6 +100,20 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
             RunSetup::load(scenario.clone(), Some(d)).with_context(|| format!("damper `{d}`"))?,
         );
     }
+    for (i, s) in setups.iter().enumerate() {
+        if let Some(j) = setups[..i]
+            .iter()
+            .position(|o| o.damper_name == s.damper_name)
+        {
+            anyhow::bail!(
+                "--dampers: `{}` and `{}` are the same damper ({}): the comparison would have two runs of one name",
+                a.dampers[j],
+                a.dampers[i],
+                s.damper_name
+            );
+        }
+    }
+    let out = OutputDir::prepare(&a.out, &COMPARE_OUTPUTS, &COMPARE_OUTPUT_PREFIXES)?;
     let every = a.telemetry.every(scenario.dt_s)?;
     let recording = a.telemetry.wants_recording();
     // One recording for all runs: each run's scene under runs/<damper>/, side by side.
@@ -135,7 +171,7 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
                             .iter()
                             .map(|c| c.as_str().to_string())
                             .collect(),
-                        samples: r.samples,
+                        samples: r.record.samples().to_vec(),
                     })
                 })
             })
@@ -170,10 +206,6 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
         "sum_of_run_wall_times_s": sum_single,
         "runs": Value::Object(rm),
     });
-    std::fs::write(
-        out.join("comparison.json"),
-        serde_json::to_string_pretty(&cj)?,
-    )?;
     // comparison.md
     let get = |r: &RunOut, p: &str| {
         r.metrics
@@ -210,12 +242,17 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
     md += &"---:|".repeat(ncols);
     md += "\n";
     for (p, label) in KEY_METRICS {
-        if runs.iter().all(|r| r.metrics.pointer(p).is_none()) {
+        if runs.iter().all(|r| !get(r, p).is_finite()) {
             continue;
         }
         md += &format!("| {label} |");
         for r in &runs {
-            md += &format!(" {:.4} |", get(r, p));
+            let v = get(r, p);
+            md += &if v.is_finite() {
+                format!(" {v:.4} |")
+            } else {
+                " n/a |".to_string()
+            };
         }
         for r in runs
             .iter()
@@ -233,11 +270,11 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
         runs.len(),
         sum_single
     );
-    std::fs::write(out.join("comparison.md"), &md)?;
+    crate::output::write_bytes(&out.join("comparison.md"), &md)?;
     // Plots.
     let cats: Vec<String> = KEY_METRICS
         .iter()
-        .filter(|(p, _)| runs.iter().any(|r| r.metrics.pointer(p).is_some()))
+        .filter(|(p, _)| runs.iter().any(|r| get(r, p).is_finite()))
         .map(|(_, l)| l.to_string())
         .collect();
     let hard = runs
@@ -249,7 +286,7 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
         .map(|r| {
             let v = KEY_METRICS
                 .iter()
-                .filter(|(p, _)| runs.iter().any(|r| r.metrics.pointer(p).is_some()))
+                .filter(|(p, _)| runs.iter().any(|r| get(r, p).is_finite()))
                 .map(|(p, _)| 100.0 * get(r, p) / get(hard, p))
                 .collect();
             (r.name.clone(), v)
@@ -364,10 +401,12 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
         "F_z [N]",
         &[],
     )?;
+    // The summary last: its presence means every other output beside it is this run's.
+    crate::output::write_json(&out.join("comparison.json"), &cj)?;
     print!("{md}");
     println!(
         "wrote comparison.json, comparison.md and plots to {}",
-        out.display()
+        out.dir().display()
     );
     Ok(())
 }

@@ -170,6 +170,9 @@ fn load_vsa(common: &Common) -> anyhow::Result<VsaDamper> {
 fn velocities(v: &Option<Vec<f64>>) -> anyhow::Result<Vec<f64>> {
     let v = v.clone().unwrap_or_else(|| DEFAULT_VELOCITIES_M_S.to_vec());
     check_positive("--velocities-m-s", &v)?;
+    if let Some(x) = v.iter().find(|x| **x > 5.0) {
+        anyhow::bail!("--velocities-m-s {x}: a damper dyno tests up to 5 m/s");
+    }
     Ok(v)
 }
 
@@ -207,6 +210,8 @@ fn fv(a: &FvArgs) -> anyhow::Result<()> {
         Some(c) => anyhow::bail!("--center-mm {c}: not a finite number"),
         None => mode_center_m(damper.as_ref(), mode, stroke).map_err(anyhow::Error::msg)?,
     };
+    crate::damper::check_stroke(damper.as_ref(), center, stroke)
+        .map_err(|e| anyhow::anyhow!("--stroke-mm {stroke_mm}: {e}"))?;
     let vs = velocities(&a.velocities_m_s)?;
     let out = ensure_dir(&a.common.out)?;
     let pts = fv_curve(damper.as_ref(), center, stroke, &vs);
@@ -290,6 +295,16 @@ fn fs(a: &FsArgs) -> anyhow::Result<()> {
             .bypass_span_m()
             .map_or(0.0, |(lo, hi)| 0.5 * (lo + hi)),
     };
+    crate::damper::check_stroke(damper.as_ref(), center, a.stroke_mm * 1e-3)
+        .map_err(|e| anyhow::anyhow!("--stroke-mm {}: {e}", a.stroke_mm))?;
+    let v_peak = std::f64::consts::PI * a.frequency_hz * a.stroke_mm * 1e-3;
+    if a.frequency_hz > 50.0 || v_peak > 5.0 {
+        anyhow::bail!(
+            "--frequency-hz {}: with --stroke-mm {} the peak velocity is {v_peak:.2} m/s; a damper dyno runs up to 50 Hz and 5 m/s (the flow laws are not validated beyond)",
+            a.frequency_hz,
+            a.stroke_mm
+        );
+    }
     let test = SineTest {
         center_m: center,
         stroke_m: a.stroke_mm * 1e-3,
@@ -348,6 +363,12 @@ fn sensitivity(a: &SensitivityArgs) -> anyhow::Result<()> {
     let vsa = load_vsa(&a.common)?;
     check_positive("--groove-diameter-mm", &a.groove_diameter_mm)?;
     check_positive("--stroke-mm", &[a.stroke_mm])?;
+    if let Some(&d) = a.groove_diameter_mm.iter().find(|d| **d > 10.0) {
+        anyhow::bail!("--groove-diameter-mm {d}: bypass grooves are at most 10 mm across");
+    }
+    let center = vsa.bypass_span_m().map_or(0.0, |(lo, hi)| 0.5 * (lo + hi));
+    crate::damper::check_stroke(&vsa, center, a.stroke_mm * 1e-3)
+        .map_err(|e| anyhow::anyhow!("--stroke-mm {}: {e}", a.stroke_mm))?;
     let vs = velocities(&a.velocities_m_s)?;
     let out = ensure_dir(&a.common.out)?;
     let ds: Vec<f64> = a.groove_diameter_mm.iter().map(|d| d * 1e-3).collect();
@@ -482,12 +503,23 @@ fn map(a: &MapArgs) -> anyhow::Result<()> {
     if a.positions < 2 || a.velocities < 2 {
         anyhow::bail!("--positions and --velocities need at least 2 points each");
     }
+    if a.positions > 10_001 || a.velocities > 10_001 {
+        anyhow::bail!("--positions and --velocities take at most 10001 points each");
+    }
+    if a.max_velocity_m_s > 10.0 {
+        anyhow::bail!(
+            "--max-velocity-m-s {}: a damper map reaches at most 10 m/s",
+            a.max_velocity_m_s
+        );
+    }
     let (lo, hi) = damper.bypass_span_m().unwrap_or((0.0, 0.0));
     let pmin = a.position_min_mm.map_or(lo - 0.03, |v| v * 1e-3);
     let pmax = a.position_max_mm.map_or(hi + 0.03, |v| v * 1e-3);
     if !(pmin.is_finite() && pmax.is_finite() && pmax > pmin) {
         anyhow::bail!("--position-max-mm must exceed --position-min-mm");
     }
+    crate::damper::check_stroke(damper.as_ref(), 0.5 * (pmin + pmax), pmax - pmin)
+        .map_err(|e| anyhow::anyhow!("--position-min-mm/--position-max-mm: {e}"))?;
     let xs = linspace(pmin, pmax, a.positions);
     let vs = linspace(-a.max_velocity_m_s, a.max_velocity_m_s, a.velocities);
     let grid = force_map(damper.as_ref(), &xs, &vs);

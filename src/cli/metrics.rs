@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::{Args, Subcommand, ValueEnum};
 use serde_json::json;
 
-use crate::metrics::{Weighting, comfort};
+use crate::metrics::{ComfortAccumulator, Weighting};
 
 #[derive(Debug, Subcommand)]
 pub enum MetricsCommand {
@@ -44,11 +44,13 @@ pub struct ComfortArgs {
     json: bool,
 }
 
-pub fn run(c: &MetricsCommand) -> anyhow::Result<()> {
-    let MetricsCommand::Comfort(a) = c;
-    let text = std::fs::read_to_string(&a.input)
+/// Stream the (time, value) pairs of two columns of a CSV file, checking each value.
+fn for_each_sample(
+    a: &ComfortArgs,
+    mut f: impl FnMut(usize, f64, f64) -> anyhow::Result<()>,
+) -> anyhow::Result<usize> {
+    let mut rdr = csv::Reader::from_path(&a.input)
         .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", a.input.display()))?;
-    let mut rdr = csv::Reader::from_reader(text.as_bytes());
     let headers = rdr
         .headers()
         .map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?
@@ -66,9 +68,12 @@ pub fn run(c: &MetricsCommand) -> anyhow::Result<()> {
             })
     };
     let (it, ix) = (find(&a.time_column)?, find(&a.column)?);
-    let (mut t, mut x) = (Vec::new(), Vec::new());
-    for (row, rec) in rdr.records().enumerate() {
-        let rec = rec.map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
+    let mut rec = csv::StringRecord::new();
+    let mut row = 0;
+    while rdr
+        .read_record(&mut rec)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?
+    {
         let num = |i: usize, name: &str| -> anyhow::Result<f64> {
             let s = rec.get(i).unwrap_or("").trim();
             s.parse::<f64>()
@@ -82,17 +87,31 @@ pub fn run(c: &MetricsCommand) -> anyhow::Result<()> {
                     )
                 })
         };
-        t.push(num(it, &a.time_column)?);
-        x.push(num(ix, &a.column)?);
+        f(row, num(it, &a.time_column)?, num(ix, &a.column)?)?;
+        row += 1;
     }
-    if t.len() < 16 {
+    Ok(row)
+}
+
+pub fn run(c: &MetricsCommand) -> anyhow::Result<()> {
+    let MetricsCommand::Comfort(a) = c;
+    // Two passes over the file, in memory that does not grow with it: the first finds the
+    // sample rate, the second weights the signal.
+    let (mut t0, mut t_last) = (f64::NAN, f64::NAN);
+    let n = for_each_sample(a, |row, t, _| {
+        if row == 0 {
+            t0 = t;
+        }
+        t_last = t;
+        Ok(())
+    })?;
+    if n < 16 {
         anyhow::bail!(
-            "{}: {} samples are too few for a weighted r.m.s.",
+            "{}: {n} samples are too few for a weighted r.m.s.",
             a.input.display(),
-            t.len()
         );
     }
-    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    let dt = (t_last - t0) / (n - 1) as f64;
     if dt.is_nan() || dt <= 0.0 {
         anyhow::bail!(
             "{}: column `{}` does not increase",
@@ -100,30 +119,36 @@ pub fn run(c: &MetricsCommand) -> anyhow::Result<()> {
             a.time_column
         );
     }
-    for (i, w) in t.windows(2).enumerate() {
-        if ((w[1] - w[0]) / dt - 1.0).abs() > 0.01 {
-            anyhow::bail!(
-                "{}: row {}: time step {} s differs from the mean {dt} s; resample to a uniform rate first",
-                a.input.display(),
-                i + 3,
-                w[1] - w[0]
-            );
-        }
-    }
-    let fs = 1.0 / dt;
     let w = match a.weighting {
         WeightingArg::Wk => Weighting::Wk,
         WeightingArg::Wd => Weighting::Wd,
         WeightingArg::We => Weighting::We,
         WeightingArg::Wf => Weighting::Wf,
     };
+    let mut acc = ComfortAccumulator::new(w, 1.0 / dt);
+    let mut prev = f64::NAN;
+    for_each_sample(a, |row, t, x| {
+        if row > 0 && ((t - prev) / dt - 1.0).abs() > 0.01 {
+            anyhow::bail!(
+                "{}: row {}: time step {} s differs from the mean {dt} s; resample to a uniform rate first",
+                a.input.display(),
+                row + 2,
+                t - prev
+            );
+        }
+        prev = t;
+        acc.push(x);
+        Ok(())
+    })?;
+    let t = [t0, t_last];
+    let fs = 1.0 / dt;
     if w != Weighting::Wf && fs < 200.0 {
         eprintln!(
             "warning: {fs:.0} Hz sampling cannot represent the weighting up to its 100 Hz band limit; results are valid only for content well below {:.0} Hz",
             fs / 4.0
         );
     }
-    let m = comfort(&x, fs, w);
+    let m = acc.finish();
     if a.json {
         println!(
             "{}",

@@ -85,15 +85,15 @@ pub(crate) fn write_csv(
     header: &[&str],
     rows: impl IntoIterator<Item = Vec<f64>>,
 ) -> anyhow::Result<()> {
-    let mut w =
-        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
-    w.write_record(header)?;
-    for r in rows {
-        w.write_record(r.iter().map(|v| format!("{v}")))?;
-    }
-    w.flush()
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+    crate::output::write_with(path, |p| {
+        let mut w = csv::Writer::from_path(p)?;
+        w.write_record(header)?;
+        for r in rows {
+            w.write_record(r.iter().map(|v| format!("{v}")))?;
+        }
+        w.flush()?;
+        Ok(())
+    })
 }
 
 /// Reject non-finite or non-positive numbers given for a flag.

@@ -6,6 +6,7 @@ use clap::{Args, Subcommand};
 
 use super::{check_positive, ensure_dir, write_csv};
 use crate::damper::DamperSpec;
+use crate::output::OutputDir;
 use crate::road::{load_road, sample_tracks};
 use crate::sim::statics::{RigExcitation, rig, settle_statics};
 use crate::sim::{CsvObserver, Observer, RunSetup, Scenario, build_dampers, run};
@@ -90,10 +91,14 @@ fn vehicle_path(p: &std::path::Path) -> PathBuf {
     }
 }
 
+/// What `run` writes into its output directory (removed first, see [`OutputDir::prepare`]).
+pub const RUN_OUTPUTS: [&str; 2] = ["metrics.json", "timeseries.csv"];
+
 pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     let scenario = Scenario::load(&a.scenario, &a.set)?;
     let setup = RunSetup::load(scenario, a.damper.as_deref())?;
-    let out = ensure_dir(&a.out)?;
+    let record_every = a.telemetry.every(setup.scenario.dt_s)?;
+    let out = OutputDir::prepare(&a.out, &RUN_OUTPUTS, &[])?;
     let mut csv = CsvObserver::new(
         &out.join("timeseries.csv"),
         setup.scenario.csv_rate_hz,
@@ -116,7 +121,7 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
         rec.send_blueprint(&corners, "/")?;
         Some(crate::telemetry::RunTrace::new(
             setup.damper_name.clone(),
-            a.telemetry.every(setup.scenario.dt_s)?,
+            record_every,
             rec,
             "",
             None,
@@ -134,21 +139,31 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     if let Some(t) = trace {
         t.finish(&metrics)?;
     }
+    // The time series and the recording first, the metrics last: a metrics.json means the
+    // run finished and everything beside it is this run's.
+    csv.commit()?;
     if let Some(r) = &recorder {
         r.flush()?;
     }
-    std::fs::write(
-        out.join("metrics.json"),
-        serde_json::to_string_pretty(&metrics)?,
-    )?;
+    crate::output::write_json(&out.join("metrics.json"), &metrics)?;
+    if let crate::sim::RunEnd::Rollover {
+        time_s, roll_deg, ..
+    } = r.end
+    {
+        println!(
+            "{} with {}: the vehicle rolled over at t = {time_s:.3} s (roll {roll_deg:.1}°); the run stopped there",
+            setup.scenario.name, setup.damper_name
+        );
+    }
+    let simulated = r.metrics_duration_s();
     println!(
         "{} with {}: {:.1} s simulated in {:.2} s wall ({:.0}x real time); wrote {}",
         setup.scenario.name,
         setup.damper_name,
-        setup.scenario.duration_s,
+        simulated,
         r.wall_time_s,
-        setup.scenario.duration_s / r.wall_time_s,
-        out.display()
+        simulated / r.wall_time_s,
+        out.dir().display()
     );
     Ok(())
 }
@@ -157,6 +172,20 @@ pub fn road_cmd(a: &RoadArgs) -> anyhow::Result<()> {
     check_positive("--length-m", &[a.length_m])?;
     check_positive("--track-width-m", &[a.track_width_m])?;
     check_positive("--step-m", &[a.step_m])?;
+    let rows = a.length_m / a.step_m;
+    if rows > 1e7 {
+        anyhow::bail!(
+            "--length-m {} with --step-m {}: {rows:.3e} samples; at most 1e7 (use a larger step)",
+            a.length_m,
+            a.step_m
+        );
+    }
+    if !(0.5..=3.0).contains(&a.track_width_m) {
+        anyhow::bail!(
+            "--track-width-m {}: road vehicles have 0.5 to 3 m between their wheel tracks",
+            a.track_width_m
+        );
+    }
     let road = load_road(&a.road)?;
     let out = ensure_dir(&a.out)?;
     let rows = sample_tracks(&road, a.length_m, a.track_width_m, a.step_m);
@@ -249,6 +278,34 @@ pub fn rig_cmd(a: &RigArgs) -> anyhow::Result<()> {
             anyhow::anyhow!("--corner {}: {} has no such corner", a.corner, cfg.name)
         })?)
     };
+    // The rig steps at 1 ms: at least 20 steps per cycle, and at least 0.1 Hz (the rig
+    // runs eight cycles per frequency).
+    let rig_dt_s = 0.001;
+    let f_max = 1.0 / (20.0 * rig_dt_s);
+    if let Some(f) = a
+        .frequencies_hz
+        .iter()
+        .find(|f| !(0.1..=f_max).contains(*f))
+    {
+        anyhow::bail!(
+            "--frequencies-hz {f}: the rig runs from 0.1 Hz to {f_max} Hz (its 1 ms step needs 20 steps per cycle; the step rate's half, 500 Hz, is the hard limit)"
+        );
+    }
+    let excited: Vec<&crate::vehicle::CornerConfig> = match &exc {
+        RigExcitation::All => cfg.corners.iter().collect(),
+        RigExcitation::Corner(i) => vec![&cfg.corners[*i]],
+    };
+    for c in excited {
+        let limit_mm = 1e3 * c.bump_stop_clearance_m.min(c.rebound_stop_clearance_m);
+        if a.amplitude_mm > limit_mm {
+            anyhow::bail!(
+                "--amplitude-mm {}: corner {} has {:.0} mm of travel to its nearest stop; the rig measures the linear response inside the stops",
+                a.amplitude_mm,
+                c.id.as_str(),
+                limit_mm
+            );
+        }
+    }
     let spec = match &a.damper {
         Some(s) => Some(s.parse::<DamperSpec>()?),
         None => None,
@@ -260,7 +317,7 @@ pub fn rig_cmd(a: &RigArgs) -> anyhow::Result<()> {
         exc,
         &a.frequencies_hz,
         a.amplitude_mm * 1e-3,
-        0.001,
+        rig_dt_s,
     )?;
     let out = ensure_dir(&a.out)?;
     let path = out.join("rig.csv");

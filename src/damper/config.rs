@@ -75,6 +75,12 @@ struct RawModel {
 struct RawGeometry {
     piston_diameter_mm: f64,
     rod_diameter_mm: f64,
+    /// Usable piston travel, mm (default 120: a passenger-car strut).
+    #[serde(default)]
+    stroke_mm: Option<f64>,
+    /// Piston position at mid-stroke, damper frame, mm (default: the groove centre).
+    #[serde(default)]
+    stroke_center_mm: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -303,7 +309,7 @@ pub fn load_vsa_params(path: &Path) -> Result<VsaParams, DamperError> {
 
 /// Validate VSA parameters from TOML text; `path` names the source in errors.
 pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperError> {
-    let kind: KindOnly = toml::from_str(text).map_err(|e| parse_err(path, e))?;
+    let kind: KindOnly = crate::input::parse_toml(path, text)?;
     if kind.kind != "vsa" {
         return Err(DamperError::Input(InputError::Invalid {
             path: path.to_path_buf(),
@@ -312,10 +318,107 @@ pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperErro
             reason: "a VSA parameter file must have kind = \"vsa\"".into(),
         }));
     }
-    let raw: RawVsa = toml::from_str(text).map_err(|e| parse_err(path, e))?;
+    let raw: RawVsa = crate::input::parse_toml(path, text)?;
     let _ = raw.description;
     let c = Check { path };
     let g = &raw.geometry;
+    // Upper bounds of the values the positivity checks below let through: beyond them the
+    // file does not describe a road-vehicle damper (or a unit is wrong).
+    for (key, v, lo, hi, why) in [
+        (
+            "geometry.piston_diameter_mm",
+            g.piston_diameter_mm,
+            10.0,
+            100.0,
+            "pistons of road-vehicle dampers",
+        ),
+        (
+            "geometry.rod_diameter_mm",
+            g.rod_diameter_mm,
+            4.0,
+            60.0,
+            "piston rods of road-vehicle dampers",
+        ),
+        (
+            "bypass_groove.width_mm",
+            raw.bypass_groove.width_mm,
+            0.05,
+            10.0,
+            "a groove in the inner tube",
+        ),
+        (
+            "bypass_groove.depth_mm",
+            raw.bypass_groove.depth_mm,
+            0.02,
+            5.0,
+            "a groove in the inner tube wall",
+        ),
+        (
+            "bypass_groove.length_mm",
+            raw.bypass_groove.length_mm,
+            1.0,
+            300.0,
+            "a groove within the stroke",
+        ),
+        (
+            "oil.kinematic_viscosity_40c_mm2_s",
+            raw.oil.kinematic_viscosity_40c_mm2_s,
+            1.0,
+            500.0,
+            "damper oils are 5 to 100 mm²/s at 40 °C",
+        ),
+        (
+            "oil.kinematic_viscosity_100c_mm2_s",
+            raw.oil.kinematic_viscosity_100c_mm2_s,
+            0.5,
+            100.0,
+            "damper oils are 2 to 20 mm²/s at 100 °C",
+        ),
+        (
+            "oil.density_15c_kg_m3",
+            raw.oil.density_15c_kg_m3,
+            700.0,
+            1100.0,
+            "mineral and synthetic oils",
+        ),
+        (
+            "gas.pressure_mpa",
+            raw.gas.pressure_mpa,
+            0.0,
+            5.0,
+            "twin-tube 0.3 to 0.6 MPa, monotube up to about 3 MPa",
+        ),
+        (
+            "friction.coulomb_force_n",
+            raw.friction.coulomb_force_n,
+            0.0,
+            1000.0,
+            "seal and guide friction of a damper",
+        ),
+        (
+            "rebound_valve.preload_n",
+            raw.rebound_valve.preload_n,
+            0.0,
+            1e4,
+            "valve spring preload",
+        ),
+        (
+            "rebound_valve.spring_rate_n_mm",
+            raw.rebound_valve.spring_rate_n_mm,
+            0.01,
+            1e5,
+            "valve spring rate",
+        ),
+        (
+            "compression_valve.shim_thickness_mm",
+            raw.compression_valve.shim_thickness_mm,
+            0.02,
+            5.0,
+            "valve shims",
+        ),
+    ] {
+        crate::input::check_range(path, key, v, lo, hi, why)?;
+    }
     let piston = c.positive("geometry.piston_diameter_mm", g.piston_diameter_mm)?;
     let rod = c.positive("geometry.rod_diameter_mm", g.rod_diameter_mm)?;
     if rod >= piston {
@@ -467,6 +570,21 @@ pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperErro
     };
     Ok(VsaParams {
         piston_diameter_m: piston * 1e-3,
+        travel_range_m: {
+            let stroke = crate::input::check_range(
+                path,
+                "geometry.stroke_mm",
+                g.stroke_mm.unwrap_or(DEFAULT_STROKE_MM),
+                20.0,
+                500.0,
+                "usable piston travel of road-vehicle dampers",
+            )? * 1e-3;
+            let mid = c.finite(
+                "geometry.stroke_center_mm",
+                g.stroke_center_mm.unwrap_or(bypass.center_position_m * 1e3),
+            )? * 1e-3;
+            (mid - 0.5 * stroke, mid + 0.5 * stroke)
+        },
         rod_diameter_m: rod * 1e-3,
         bypass,
         oil,
@@ -567,15 +685,40 @@ pub enum DamperSpec {
     File(PathBuf),
 }
 
-/// Resolve a path shipped with the repository: as given if it exists, else relative to
-/// the crate's source directory (so the binary also works from another directory).
+/// Usable piston travel of a VSA file without `geometry.stroke_mm`, mm: a passenger-car
+/// strut or twin-tube damper has 100 to 150 mm (Dixon, The Shock Absorber Handbook, 2nd
+/// ed., ch. 1); 120 mm holds the paper's 80 mm test stroke centred on the grooves.
+pub const DEFAULT_STROKE_MM: f64 = 120.0;
+
+/// Environment variable naming the directory that holds the shipped data (`vehicles/`,
+/// `roads/`, `scenarios/`), for an installed binary.
+pub const DATA_DIR_ENV: &str = "VSASIM_DATA_DIR";
+
+/// Resolve a file shipped with vsasim (e.g. the `vsa` damper's parameters), never relative
+/// to the current directory (a user's copy there must not replace the built-in silently).
+/// In order: `$VSASIM_DATA_DIR/rel`; next to the executable or in one of its ancestors
+/// (`target/release/vsasim` finds the project, `PREFIX/bin/vsasim` finds
+/// `PREFIX/share/vsasim/rel`); the crate's source directory at build time. When none has
+/// the file, the last candidate is returned and reading it reports the missing file.
 pub fn shipped_path(rel: &str) -> PathBuf {
-    let p = PathBuf::from(rel);
-    if p.exists() {
-        return p;
+    let mut candidates: Vec<PathBuf> = Vec::new();
+    if let Some(d) = std::env::var_os(DATA_DIR_ENV) {
+        candidates.push(PathBuf::from(d).join(rel));
     }
-    let alt = Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
-    if alt.exists() { alt } else { p }
+    if let Ok(exe) = std::env::current_exe()
+        && let Ok(exe) = exe.canonicalize()
+    {
+        for dir in exe.ancestors().skip(1).take(4) {
+            candidates.push(dir.join(rel));
+            candidates.push(dir.join("share/vsasim").join(rel));
+        }
+    }
+    candidates.push(Path::new(env!("CARGO_MANIFEST_DIR")).join(rel));
+    candidates
+        .iter()
+        .find(|p| p.is_file())
+        .cloned()
+        .unwrap_or_else(|| candidates.pop().unwrap_or_else(|| PathBuf::from(rel)))
 }
 
 impl std::str::FromStr for DamperSpec {
@@ -607,6 +750,14 @@ impl std::str::FromStr for DamperSpec {
                 };
             }
             if let Some(mode) = mode_of(head) {
+                if tail.trim().is_empty() {
+                    return Err(DamperError::Input(InputError::Invalid {
+                        path: PathBuf::from("<command line>"),
+                        key: head.into(),
+                        value: format!("\"{s}\""),
+                        reason: format!("`{head}:` needs a VSA parameter file after the colon"),
+                    }));
+                }
                 return Ok(Self::Vsa {
                     path: PathBuf::from(tail),
                     mode,
@@ -622,6 +773,19 @@ impl std::str::FromStr for DamperSpec {
 }
 
 impl DamperSpec {
+    /// The spec with its file (if it names one) taken relative to `dir`, as a damper named
+    /// in an input file is (built-in names resolve to absolute paths and stay as they are).
+    pub fn relative_to(self, dir: &Path) -> Self {
+        match self {
+            Self::File(p) if p.is_relative() => Self::File(dir.join(p)),
+            Self::Vsa { path, mode } if path.is_relative() => Self::Vsa {
+                path: dir.join(path),
+                mode,
+            },
+            s => s,
+        }
+    }
+
     /// Load the VSA this spec names (an error for a passive damper).
     pub fn load_vsa(&self, oil_temperature_c: f64) -> Result<VsaDamper, DamperError> {
         match self {
@@ -664,7 +828,7 @@ pub fn load_damper(
                 return Ok(Box::new(load_fv_csv(path, stem)?));
             }
             let text = crate::input::read_text(path)?;
-            let kind: KindOnly = toml::from_str(&text).map_err(|e| parse_err(path, e))?;
+            let kind: KindOnly = crate::input::parse_toml(path, &text)?;
             let c = Check { path };
             match kind.kind.as_str() {
                 "vsa" => Ok(Box::new(
@@ -676,7 +840,7 @@ pub fn load_damper(
                     .with_name(stem),
                 )),
                 "linear" => {
-                    let r: RawLinear = toml::from_str(&text).map_err(|e| parse_err(path, e))?;
+                    let r: RawLinear = crate::input::parse_toml(path, &text)?;
                     Ok(Box::new(Linear {
                         name: stem,
                         coefficient_n_s_m: c
@@ -684,7 +848,7 @@ pub fn load_damper(
                     }))
                 }
                 "asymmetric_linear" => {
-                    let r: RawAsymmetric = toml::from_str(&text).map_err(|e| parse_err(path, e))?;
+                    let r: RawAsymmetric = crate::input::parse_toml(path, &text)?;
                     Ok(Box::new(AsymmetricLinear {
                         name: stem,
                         rebound_n_s_m: c.non_negative("rebound_n_s_m", r.rebound_n_s_m)?,
@@ -693,7 +857,7 @@ pub fn load_damper(
                     }))
                 }
                 "digressive" => {
-                    let r: RawDigressive = toml::from_str(&text).map_err(|e| parse_err(path, e))?;
+                    let r: RawDigressive = crate::input::parse_toml(path, &text)?;
                     Ok(Box::new(Digressive {
                         name: stem,
                         knee_velocity_m_s: c.positive("knee_velocity_m_s", r.knee_velocity_m_s)?,
@@ -708,7 +872,7 @@ pub fn load_damper(
                     }))
                 }
                 "table" => {
-                    let r: RawTable = toml::from_str(&text).map_err(|e| parse_err(path, e))?;
+                    let r: RawTable = crate::input::parse_toml(path, &text)?;
                     let csv = path.parent().unwrap_or(Path::new(".")).join(&r.csv);
                     Ok(Box::new(load_fv_csv(&csv, stem)?))
                 }

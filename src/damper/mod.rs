@@ -118,6 +118,30 @@ pub trait Damper: Send + Sync {
     fn bypass_span_m(&self) -> Option<(f64, f64)> {
         None
     }
+
+    /// The usable piston travel (lowest, highest position), m, where the damper knows it.
+    fn travel_range_m(&self) -> Option<(f64, f64)> {
+        None
+    }
+}
+
+/// Check that a stroke of `stroke_m` centred on `center_m` stays within the damper's
+/// travel; the error says the limit.
+pub fn check_stroke(d: &dyn Damper, center_m: f64, stroke_m: f64) -> Result<(), String> {
+    if let Some((lo, hi)) = d.travel_range_m() {
+        let (a, b) = (center_m - 0.5 * stroke_m, center_m + 0.5 * stroke_m);
+        if a < lo - 1e-12 || b > hi + 1e-12 {
+            return Err(format!(
+                "the test moves the piston from {:.1} to {:.1} mm, beyond the damper's travel {:.1} to {:.1} mm (geometry.stroke_mm {:.0}): shorten the stroke or move its centre",
+                a * 1e3,
+                b * 1e3,
+                lo * 1e3,
+                hi * 1e3,
+                (hi - lo) * 1e3
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl<T: Damper + ?Sized> Damper for Box<T> {
@@ -132,5 +156,8 @@ impl<T: Damper + ?Sized> Damper for Box<T> {
     }
     fn bypass_span_m(&self) -> Option<(f64, f64)> {
         (**self).bypass_span_m()
+    }
+    fn travel_range_m(&self) -> Option<(f64, f64)> {
+        (**self).travel_range_m()
     }
 }

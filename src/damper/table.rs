@@ -127,4 +127,8 @@ impl Damper for TabulatedVsa {
     fn bypass_span_m(&self) -> Option<(f64, f64)> {
         self.exact.bypass_span_m()
     }
+
+    fn travel_range_m(&self) -> Option<(f64, f64)> {
+        self.exact.travel_range_m()
+    }
 }

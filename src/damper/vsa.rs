@@ -52,6 +52,9 @@ pub struct VsaParams {
     pub piston_diameter_m: f64,
     /// Rod diameter, m (Table 1: 18 mm).
     pub rod_diameter_m: f64,
+    /// Usable piston travel, (lowest, highest) position in the damper frame, m
+    /// (`geometry.stroke_mm`, `geometry.stroke_center_mm`).
+    pub travel_range_m: (f64, f64),
     /// Bypass grooves (Table 1: 2 × 1.5 mm × 1.0 mm × 40 mm).
     pub bypass: BypassGrooves,
     /// Oil.
@@ -426,6 +429,10 @@ impl Damper for VsaDamper {
     #[inline]
     fn evaluate(&self, position_m: f64, velocity_m_s: f64) -> DamperState {
         self.evaluate_at_open_fraction(self.bypass_open_fraction(position_m), velocity_m_s)
+    }
+
+    fn travel_range_m(&self) -> Option<(f64, f64)> {
+        Some(self.params.travel_range_m)
     }
 
     fn bypass_span_m(&self) -> Option<(f64, f64)> {

@@ -23,29 +23,165 @@ pub struct ComfortMeasures {
 /// Weight `x` (sampled at `fs_hz`) with `w` and compute a_w, VDV, MTVV (rectangular 1 s
 /// running window) and crest factor.
 pub fn comfort(x: &[f64], fs_hz: f64, w: Weighting) -> ComfortMeasures {
-    if x.is_empty() {
-        return ComfortMeasures::default();
+    let mut acc = ComfortAccumulator::new(w, fs_hz);
+    for &v in x {
+        acc.push(v);
     }
-    let y = WeightingFilter::apply(w, fs_hz, x);
-    let dt = 1.0 / fs_hz;
-    let n = y.len() as f64;
-    let ms = y.iter().map(|v| v * v).sum::<f64>() / n;
-    let aw = ms.sqrt();
-    let vdv = (y.iter().map(|v| v.powi(4)).sum::<f64>() * dt).powf(0.25);
-    let win = (fs_hz.round() as usize).clamp(1, y.len());
-    let mut acc = y[..win].iter().map(|v| v * v).sum::<f64>();
-    let mut best = acc;
-    for i in win..y.len() {
-        acc += y[i] * y[i] - y[i - win] * y[i - win];
-        best = best.max(acc);
+    acc.finish()
+}
+
+/// ISO 2631-1 measures computed sample by sample, in memory that does not grow with the
+/// signal's length (the weighting filter's state and one second of squared values for the
+/// MTVV window).
+#[derive(Debug, Clone)]
+pub struct ComfortAccumulator {
+    filter: WeightingFilter,
+    dt_s: f64,
+    n: usize,
+    sum2: f64,
+    sum4: f64,
+    peak: f64,
+    window: std::collections::VecDeque<f64>,
+    window_len: usize,
+    window_sum: f64,
+    best_window_sum: f64,
+}
+
+impl ComfortAccumulator {
+    /// An empty accumulator for weighting `w` at sample rate `fs_hz`.
+    pub fn new(w: Weighting, fs_hz: f64) -> Self {
+        let window_len = (fs_hz.round() as usize).max(1);
+        Self {
+            filter: WeightingFilter::new(w, fs_hz),
+            dt_s: 1.0 / fs_hz,
+            n: 0,
+            sum2: 0.0,
+            sum4: 0.0,
+            peak: 0.0,
+            window: std::collections::VecDeque::with_capacity(window_len),
+            window_len,
+            window_sum: 0.0,
+            best_window_sum: 0.0,
+        }
     }
-    let mtvv = (best.max(0.0) / win as f64).sqrt();
-    let peak = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    ComfortMeasures {
-        aw,
-        vdv,
-        mtvv,
-        crest_factor: if aw > 0.0 { peak / aw } else { 0.0 },
+
+    /// Add one unweighted sample.
+    pub fn push(&mut self, x: f64) {
+        let y = self.filter.process(x);
+        let y2 = y * y;
+        self.n += 1;
+        self.sum2 += y2;
+        self.sum4 += y2 * y2;
+        self.peak = self.peak.max(y.abs());
+        self.window_sum += y2;
+        self.window.push_back(y2);
+        if self.window.len() > self.window_len {
+            let old = self.window.pop_front().unwrap_or(0.0);
+            self.window_sum -= old;
+        }
+        if self.window.len() == self.window_len {
+            self.best_window_sum = self.best_window_sum.max(self.window_sum);
+        }
+    }
+
+    /// The measures of everything pushed so far (a signal shorter than the MTVV window
+    /// takes its whole length as the window).
+    pub fn finish(&self) -> ComfortMeasures {
+        if self.n == 0 {
+            return ComfortMeasures::default();
+        }
+        let aw = (self.sum2 / self.n as f64).sqrt();
+        let vdv = (self.sum4 * self.dt_s).powf(0.25);
+        let (best, len) = if self.n < self.window_len {
+            (self.window_sum, self.n)
+        } else {
+            (self.best_window_sum, self.window_len)
+        };
+        let mtvv = (best.max(0.0) / len as f64).sqrt();
+        ComfortMeasures {
+            aw,
+            vdv,
+            mtvv,
+            crest_factor: if aw > 0.0 { self.peak / aw } else { 0.0 },
+        }
+    }
+}
+
+/// Running statistics of one signal (Welford's update for the variance), constant memory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SignalStats {
+    n: usize,
+    mean: f64,
+    m2: f64,
+    sum2: f64,
+    min: f64,
+    max: f64,
+}
+
+impl Default for SignalStats {
+    fn default() -> Self {
+        Self {
+            n: 0,
+            mean: 0.0,
+            m2: 0.0,
+            sum2: 0.0,
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl SignalStats {
+    /// Add a sample.
+    #[inline]
+    pub fn push(&mut self, x: f64) {
+        self.n += 1;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (x - self.mean);
+        self.sum2 += x * x;
+        self.min = self.min.min(x);
+        self.max = self.max.max(x);
+    }
+    /// Number of samples.
+    pub fn count(&self) -> usize {
+        self.n
+    }
+    /// Mean (0 when empty).
+    pub fn mean(&self) -> f64 {
+        self.mean
+    }
+    /// r.m.s. about zero.
+    pub fn rms(&self) -> f64 {
+        if self.n == 0 {
+            0.0
+        } else {
+            (self.sum2 / self.n as f64).sqrt()
+        }
+    }
+    /// Standard deviation (r.m.s. about the mean).
+    pub fn std(&self) -> f64 {
+        if self.n == 0 {
+            0.0
+        } else {
+            (self.m2.max(0.0) / self.n as f64).sqrt()
+        }
+    }
+    /// Smallest sample (+inf when empty).
+    pub fn min(&self) -> f64 {
+        self.min
+    }
+    /// Largest sample (−inf when empty).
+    pub fn max(&self) -> f64 {
+        self.max
+    }
+    /// Largest absolute value (0 when empty).
+    pub fn peak_abs(&self) -> f64 {
+        if self.n == 0 {
+            0.0
+        } else {
+            self.max.abs().max(self.min.abs())
+        }
     }
 }
 

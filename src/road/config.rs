@@ -31,15 +31,11 @@ pub type RoadError = crate::input::InputError;
 struct RawRoad {
     #[serde(default)]
     name: Option<String>,
-    #[serde(default = "one")]
-    friction: f64,
+    #[serde(default)]
+    friction: Option<f64>,
     surface: RawSurface,
     #[serde(default)]
     obstacles: Vec<toml::Table>,
-}
-
-fn one() -> f64 {
-    1.0
 }
 
 fn default_band_min() -> f64 {
@@ -173,11 +169,15 @@ pub fn load_road(path: &Path) -> Result<RoadModel, RoadError> {
 
 /// Parse road TOML; `path` names the source and anchors relative file names.
 pub fn parse_road(text: &str, path: &Path) -> Result<RoadModel, RoadError> {
-    let raw: RawRoad = toml::from_str(text).map_err(|e| RoadError::Parse {
-        path: path.to_path_buf(),
-        message: e.to_string().trim_end().into(),
-    })?;
-    let friction = positive(path, "friction", raw.friction)?;
+    let raw: RawRoad = crate::input::parse_toml(path, text)?;
+    let friction = crate::input::check_range(
+        path,
+        "friction",
+        raw.friction.unwrap_or(1.0),
+        0.05,
+        2.0,
+        "tyre-road friction scale: ice about 0.1, dry asphalt 1 (the tyre data's own), racing slicks up to about 1.7",
+    )?;
     let surface = surface(raw.surface, path, 0)?;
     let mut obstacles = Vec::new();
     for (i, t) in raw.obstacles.into_iter().enumerate() {
@@ -196,6 +196,62 @@ pub fn parse_road(text: &str, path: &Path) -> Result<RoadModel, RoadError> {
                 ));
             }
         };
+        if let Some((a, b)) = y_range {
+            for (key, y) in [("y_min_m", a), ("y_max_m", b)] {
+                crate::input::check_range(
+                    path,
+                    &k(key),
+                    y,
+                    -50.0,
+                    50.0,
+                    "a lateral position on the road",
+                )?;
+            }
+        }
+        let height = |key: &str, h: f64| {
+            crate::input::check_range(
+                path,
+                &k(key),
+                h.abs(),
+                0.0,
+                0.5,
+                "an obstacle of up to 0.5 m: higher is a wall, not a road",
+            )
+        };
+        let length = |key: &str, l: f64| {
+            crate::input::check_range(path, &k(key), l, 0.0, 1000.0, "up to 1 km long")
+        };
+        match o.shape {
+            ObstacleShape::HalfSine { length_m, height_m }
+            | ObstacleShape::Cleat {
+                length_m, height_m, ..
+            } => {
+                length("length_m", length_m)?;
+                height("height_m", height_m)?;
+            }
+            ObstacleShape::SpeedHump {
+                ramp_length_m,
+                plateau_length_m,
+                height_m,
+            } => {
+                length("ramp_length_m", ramp_length_m)?;
+                length("plateau_length_m", plateau_length_m)?;
+                height("height_m", height_m)?;
+            }
+            ObstacleShape::Pothole {
+                length_m, depth_m, ..
+            } => {
+                length("length_m", length_m)?;
+                height("depth_m", depth_m)?;
+            }
+            ObstacleShape::Step {
+                height_m,
+                transition_m,
+            } => {
+                length("transition_m", transition_m)?;
+                height("height_m", height_m)?;
+            }
+        }
         match o.shape {
             ObstacleShape::HalfSine { length_m, height_m } => {
                 positive(path, &k("length_m"), length_m)?;
@@ -365,10 +421,31 @@ fn surface(raw: RawSurface, path: &Path, depth: usize) -> Result<Surface, RoadEr
                 last = start;
                 let sub = path.parent().unwrap_or(Path::new(".")).join(&s.file);
                 let text = crate::input::read_text(&sub)?;
-                let raw: RawRoad = toml::from_str(&text).map_err(|e| RoadError::Parse {
-                    path: sub.clone(),
-                    message: e.to_string().trim_end().into(),
-                })?;
+                let raw: RawRoad = crate::input::parse_toml(&sub, &text)?;
+                // One friction and one obstacle list per road: a section file that sets its
+                // own would be silently ignored, so it is an error.
+                if let Some(f) = raw.friction {
+                    return Err(invalid(
+                        &sub,
+                        "friction",
+                        f,
+                        &format!(
+                            "a section file (sections[{i}] of {}) cannot set its own friction: the road has one, set it in the top-level file",
+                            path.display()
+                        ),
+                    ));
+                }
+                if !raw.obstacles.is_empty() {
+                    return Err(invalid(
+                        &sub,
+                        "obstacles",
+                        format!("{} obstacles", raw.obstacles.len()),
+                        &format!(
+                            "a section file (sections[{i}] of {}) cannot carry obstacles: list them, in road coordinates, in the top-level file",
+                            path.display()
+                        ),
+                    ));
+                }
                 out.push((start, surface(raw.surface, &sub, depth + 1)?));
             }
             Surface::Sections(out)

@@ -2,6 +2,8 @@
 //! observers that receive every sample (CSV writer, metrics, telemetry), after argmin's
 //! observer pattern: the physics knows nothing of what watches it.
 
+pub mod guard;
+mod record;
 pub mod report;
 mod scenario;
 pub mod statics;
@@ -13,6 +15,8 @@ use std::time::Instant;
 use rapier3d_f64::glamx::DVec3;
 use rapier3d_f64::prelude::*;
 
+pub use record::SampleRecord;
+pub use report::MetricsAccumulator;
 pub use scenario::{Scenario, ScenarioError, SteeringSpec, apply_override};
 
 use crate::damper::{BypassMode, Damper, DamperSpec, TableGrid, TabulatedVsa, load_damper};
@@ -83,7 +87,7 @@ pub trait Observer {
     /// After every step.
     fn observe_step(&mut self, sample: &Sample, world: &VehicleWorld) -> anyhow::Result<()>;
     /// After the last step.
-    fn observe_final(&mut self, _samples: &[Sample]) -> anyhow::Result<()> {
+    fn observe_final(&mut self) -> anyhow::Result<()> {
         Ok(())
     }
 }
@@ -151,9 +155,7 @@ pub fn damper_label(spec: &DamperSpec) -> String {
     match spec {
         DamperSpec::Vsa { mode, path } => {
             let base = mode.damper_name().to_string();
-            if path.ends_with(crate::damper::DEFAULT_VSA_FILE)
-                || path.to_string_lossy() == crate::damper::DEFAULT_VSA_FILE
-            {
+            if *path == crate::damper::shipped_path(crate::damper::DEFAULT_VSA_FILE) {
                 base
             } else {
                 format!("{base}:{}", path.display())
@@ -171,12 +173,15 @@ impl RunSetup {
     /// Load a scenario's vehicle, dampers (or `damper_override`) and road.
     pub fn load(scenario: Scenario, damper_override: Option<&str>) -> anyhow::Result<Self> {
         let vehicle = VehicleConfig::load(&scenario.vehicle)?;
-        let choice = damper_override
-            .map(str::to_string)
-            .or_else(|| scenario.damper.clone());
-        let spec = match &choice {
-            Some(s) => Some(s.parse::<DamperSpec>()?),
-            None => None,
+        // A damper on the command line is relative to the current directory, one named in
+        // the scenario file relative to that file.
+        let spec = match (damper_override, &scenario.damper) {
+            (Some(s), _) => Some(s.parse::<DamperSpec>()?),
+            (None, Some(s)) => Some(
+                s.parse::<DamperSpec>()?
+                    .relative_to(scenario.path.parent().unwrap_or(Path::new("."))),
+            ),
+            (None, None) => None,
         };
         let dampers = build_dampers(&vehicle, spec.as_ref(), scenario.exact_damper)?;
         let damper_name = match &spec {
@@ -239,6 +244,8 @@ pub struct Run {
     wheelbase_m: f64,
     steered: Vec<bool>,
     start_time_s: f64,
+    /// Each wheel's circumferential speed after the last step, m/s.
+    rim_speed_m_s: Vec<f64>,
 }
 
 /// Front and rear axle x in the chassis frame, m.
@@ -275,6 +282,7 @@ impl Run {
     pub fn start(setup: &RunSetup) -> Result<Self, VehicleError> {
         let s = &setup.scenario;
         let v = &setup.vehicle;
+        guard::check_step_stability(v, &setup.dampers, s.dt_s)?;
         let pose = start_pose(v, &setup.road, 0.0);
         let mut world = VehicleWorld::new(v.clone(), setup.dampers.clone(), pose, s.dt_s);
         let n = world.corner_ids().len();
@@ -323,6 +331,7 @@ impl Run {
             seat_local,
             rear_axle_x_m: xr,
             wheelbase_m: xf - xr,
+            rim_speed_m_s: vec![0.0; v.corners.len()],
             steered,
             start_time_s,
             world,
@@ -372,7 +381,8 @@ impl Run {
             let n_driven = v.driven.len().max(1) as f64;
             for (i, c) in v.corners.iter().enumerate() {
                 if torque > 0.0 && v.driven.contains(&c.id) {
-                    inputs[i].drive_torque_nm = torque.min(v.max_drive_torque_nm) / n_driven;
+                    inputs[i].drive_torque_nm = torque.min(v.max_drive_torque_nm) / n_driven
+                        * drive_limit_factor(self.rim_speed_m_s[i], target);
                 } else if torque < 0.0 {
                     let share = if c.id.is_front() {
                         v.brake_front_share
@@ -421,22 +431,103 @@ impl Run {
             steering_wheel_rad: sw,
             target_speed_m_s: target,
             path_deviation_m: self.follower.deviation_m,
-            corners: out.corners,
+            corners: {
+                for (k, c) in out.corners.iter().enumerate() {
+                    self.rim_speed_m_s[k] =
+                        c.wheel_spin_rad_s * v.corners[k].tire.unloaded_radius_m;
+                }
+                out.corners
+            },
         })
     }
 }
 
-/// Result of a run.
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RunEnd {
+    /// It ran its whole duration.
+    Completed,
+    /// The vehicle rolled over (a result, not an error); the run stopped there.
+    Rollover {
+        /// Time since the start of the run, s.
+        time_s: f64,
+        /// Roll angle then, °.
+        roll_deg: f64,
+        /// The static tipping angle it passed, °.
+        tipping_angle_deg: f64,
+    },
+}
+
+/// The powertrain's speed limit on a driven wheel: full drive torque until the wheel's
+/// circumferential speed exceeds the target speed by 20 % + 5 m/s, none 5 m/s beyond. It
+/// stands in for the engine's rev limit (there is no powertrain model): without it a
+/// driven wheel lifted off the ground (a fishhook, a rollover) spins up without bound under
+/// the speed controller's torque, as no real car's does.
+pub fn drive_limit_factor(rim_speed_m_s: f64, target_m_s: f64) -> f64 {
+    let start = 1.2 * target_m_s.abs() + 5.0;
+    ((start + 5.0 - rim_speed_m_s) / 5.0).clamp(0.0, 1.0)
+}
+
+/// Result of a run: the metrics accumulated at the full rate and a bounded record of the
+/// samples (memory independent of the duration).
 pub struct RunResult {
-    /// Every sample.
-    pub samples: Vec<Sample>,
+    /// Streaming metrics.
+    pub metrics: MetricsAccumulator,
+    /// Bounded, evenly thinned record of the samples.
+    pub record: SampleRecord,
+    /// How the run ended.
+    pub end: RunEnd,
     /// Wall time of the stepping loop, s.
     pub wall_time_s: f64,
     /// Run info.
     pub info: RunInfo,
 }
 
-/// Run `setup` to the end, feeding `observers`; `progress` shows a bar.
+impl RunResult {
+    /// Simulated time of the run (shorter than asked for after a rollover), s.
+    pub fn metrics_duration_s(&self) -> f64 {
+        self.record.seen() as f64 * self.info.dt_s
+    }
+}
+
+/// Static tipping angle of a free vehicle, rad: atan(track / (2 · CoM height)) at design,
+/// from the wheel centres' spread and the mass-weighted height of all links above the
+/// contact patches. `None` for a guided model or one without left and right wheels.
+pub fn tipping_angle_rad(vehicle: &VehicleConfig) -> Option<f64> {
+    if vehicle.is_guided() || vehicle.corners.len() < 2 {
+        return None;
+    }
+    let zero = vehicle.urdf.zero_poses(Pose::identity());
+    let wheels: Vec<DVec3> = vehicle
+        .corners
+        .iter()
+        .map(|c| zero[vehicle.carrier_link(c)].translation)
+        .collect();
+    let ys: Vec<f64> = wheels.iter().map(|w| w.y).collect();
+    let track = ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        - ys.iter().cloned().fold(f64::INFINITY, f64::min);
+    let ground = vehicle
+        .corners
+        .iter()
+        .zip(&wheels)
+        .map(|(c, w)| w.z - c.tire.unloaded_radius_m)
+        .sum::<f64>()
+        / wheels.len() as f64;
+    let (mut m, mut mz) = (0.0, 0.0);
+    for (name, link) in &vehicle.urdf.links {
+        let p = zero[name] * link.com_m;
+        m += link.mass_kg;
+        mz += link.mass_kg * p.z;
+    }
+    if track <= 0.0 || m <= 0.0 {
+        return None;
+    }
+    let h = (mz / m - ground).max(1e-3);
+    Some((0.5 * track / h).atan())
+}
+
+/// Run `setup` to the end (or to a rollover), feeding `observers`; `progress` shows a bar.
+/// Every step is checked for divergence ([`guard::Guard`]).
 pub fn run(
     setup: &RunSetup,
     observers: &mut [&mut dyn Observer],
@@ -467,18 +558,34 @@ pub fn run(
     } else {
         None
     };
-    let mut samples = Vec::with_capacity(n);
+    let guard = guard::Guard::new(&setup.vehicle);
+    let tipping = tipping_angle_rad(&setup.vehicle);
+    let mut metrics = MetricsAccumulator::new(setup.scenario.dt_s, info.bypass_spans_m.clone());
+    let mut record = SampleRecord::default();
+    let mut end = RunEnd::Completed;
     let t0 = Instant::now();
     for i in 0..n {
         let s = r.step(setup)?;
+        guard.check(&s, &r.world)?;
         for o in observers.iter_mut() {
             o.observe_step(&s, &r.world)?;
         }
-        samples.push(s);
+        metrics.push(&s);
+        record.push(&s);
         if let Some(b) = &bar
             && i.is_multiple_of(500)
         {
             b.set_position(i as u64);
+        }
+        if let Some(tip) = tipping
+            && s.attitude_rad[0].abs() > tip
+        {
+            end = RunEnd::Rollover {
+                time_s: s.time_s,
+                roll_deg: s.attitude_rad[0].to_degrees(),
+                tipping_angle_deg: tip.to_degrees(),
+            };
+            break;
         }
     }
     let wall = t0.elapsed().as_secs_f64();
@@ -486,10 +593,12 @@ pub fn run(
         b.finish_and_clear();
     }
     for o in observers.iter_mut() {
-        o.observe_final(&samples)?;
+        o.observe_final()?;
     }
     Ok(RunResult {
-        samples,
+        metrics,
+        record,
+        end,
         wall_time_s: wall,
         info,
     })
@@ -590,9 +699,11 @@ pub fn row(s: &Sample) -> Vec<f64> {
     r
 }
 
-/// Writes the time series CSV at a decimated rate.
+/// Writes the time series CSV at a decimated rate, under a temporary name until
+/// [`CsvObserver::commit`] (see [`crate::output`]).
 pub struct CsvObserver {
-    writer: csv::Writer<std::fs::File>,
+    writer: csv::Writer<std::io::BufWriter<std::fs::File>>,
+    staged: crate::output::Staged,
     every: usize,
     count: usize,
 }
@@ -600,13 +711,37 @@ pub struct CsvObserver {
 impl CsvObserver {
     /// Write to `path` at `rate_hz` (every step if the rate exceeds the step rate).
     pub fn new(path: &Path, rate_hz: f64, dt_s: f64) -> anyhow::Result<Self> {
-        let writer = csv::Writer::from_path(path)
+        let staged = crate::output::Staged::new(path);
+        let file = std::fs::File::create(staged.tmp_path())
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+        let writer = csv::WriterBuilder::new()
+            .buffer_capacity(1 << 16)
+            .from_writer(std::io::BufWriter::with_capacity(1 << 16, file));
         Ok(Self {
             writer,
+            staged,
             every: ((1.0 / (rate_hz * dt_s)).round() as usize).max(1),
             count: 0,
         })
+    }
+
+    /// Flush and move the finished file into place.
+    pub fn commit(mut self) -> anyhow::Result<()> {
+        let dest = self.staged.dest().to_path_buf();
+        self.writer
+            .flush()
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", dest.display()))?;
+        let Self { writer, staged, .. } = self;
+        let file = writer
+            .into_inner()
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", dest.display()))?;
+        // A rename, not an fsync: the file is complete when it appears (an interrupted
+        // command leaves only the temporary), at no cost to the run.
+        drop(
+            file.into_inner()
+                .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", dest.display()))?,
+        );
+        staged.commit()
     }
 }
 
@@ -629,7 +764,7 @@ impl Observer for CsvObserver {
         self.count += 1;
         Ok(())
     }
-    fn observe_final(&mut self, _s: &[Sample]) -> anyhow::Result<()> {
+    fn observe_final(&mut self) -> anyhow::Result<()> {
         self.writer.flush()?;
         Ok(())
     }

@@ -3,10 +3,10 @@
 
 use serde_json::{Map, Value, json};
 
-use super::{RunResult, RunSetup, SteeringSpec};
+use super::{RunEnd, RunResult, RunSetup, Sample, SteeringSpec};
 use crate::driver::SteeringProgram;
 use crate::metrics::{
-    ComfortMeasures, Weighting, comfort, mean, peak_abs, rms, step_response,
+    ComfortAccumulator, ComfortMeasures, SignalStats, Weighting, mean, step_response,
     sustained_overshoot_pct,
 };
 
@@ -14,14 +14,156 @@ fn cm(m: &ComfortMeasures) -> Value {
     json!({"aw_m_s2": m.aw, "vdv_m_s1_75": m.vdv, "mtvv_m_s2": m.mtvv, "crest_factor": m.crest_factor})
 }
 
-/// ISO 2631-1 comfort at one point from its three body-frame accelerations and the
-/// chassis rotational accelerations: weighted values per axis and the vibration total
-/// value (seated comfort: k = 1, 1, 1; rotational factors 0.63 roll, 0.4 pitch, 0.2 yaw).
-fn comfort_point(acc: [&[f64]; 3], rot: [&[f64]; 3], fs: f64) -> Value {
-    let x = comfort(acc[0], fs, Weighting::Wd);
-    let y = comfort(acc[1], fs, Weighting::Wd);
-    let z = comfort(acc[2], fs, Weighting::Wk);
-    let r: Vec<ComfortMeasures> = rot.iter().map(|s| comfort(s, fs, Weighting::We)).collect();
+/// Samples whose tyre load is at most this are counted as wheel lift, N.
+pub const WHEEL_LIFT_LOAD_N: f64 = 1.0;
+
+/// Per-corner accumulators.
+#[derive(Debug, Clone, Default)]
+struct CornerAcc {
+    fz: SignalStats,
+    lift_steps: usize,
+    first_lift_s: Option<f64>,
+    travel: SignalStats,
+    phi: SignalStats,
+    pos: SignalStats,
+    in_span_steps: usize,
+    energy_j: f64,
+    force: SignalStats,
+    vel: SignalStats,
+}
+
+/// Everything the metrics need, accumulated sample by sample at the full step rate in
+/// memory that does not grow with the run's duration. The few measures that need a history
+/// (step-response times, sustained-roll overshoot) take it from the bounded
+/// [`super::SampleRecord`].
+#[derive(Debug, Clone)]
+pub struct MetricsAccumulator {
+    dt_s: f64,
+    seat: [ComfortAccumulator; 3],
+    cg: [ComfortAccumulator; 3],
+    rot: [ComfortAccumulator; 3],
+    motion_sickness: ComfortAccumulator,
+    prev_rates: Option<[f64; 3]>,
+    roll_deg: SignalStats,
+    pitch_deg: SignalStats,
+    roll_rate_deg_s: SignalStats,
+    yaw_rate_deg_s: SignalStats,
+    ay: SignalStats,
+    beta_deg: SignalStats,
+    path_dev: SignalStats,
+    ltr_max: f64,
+    corners: Vec<CornerAcc>,
+    spans: Vec<Option<(f64, f64)>>,
+    side_lift_steps: [usize; 2],
+    side_first_lift_s: [Option<f64>; 2],
+    steps: usize,
+}
+
+fn comfort_set(fs: f64) -> [ComfortAccumulator; 3] {
+    [
+        ComfortAccumulator::new(Weighting::Wd, fs),
+        ComfortAccumulator::new(Weighting::Wd, fs),
+        ComfortAccumulator::new(Weighting::Wk, fs),
+    ]
+}
+
+impl MetricsAccumulator {
+    /// An empty accumulator for a run of step `dt_s` whose corners' dampers have these
+    /// bypass spans.
+    pub fn new(dt_s: f64, spans: Vec<Option<(f64, f64)>>) -> Self {
+        let fs = 1.0 / dt_s;
+        Self {
+            dt_s,
+            seat: comfort_set(fs),
+            cg: comfort_set(fs),
+            rot: std::array::from_fn(|_| ComfortAccumulator::new(Weighting::We, fs)),
+            motion_sickness: ComfortAccumulator::new(Weighting::Wf, fs),
+            prev_rates: None,
+            roll_deg: SignalStats::default(),
+            pitch_deg: SignalStats::default(),
+            roll_rate_deg_s: SignalStats::default(),
+            yaw_rate_deg_s: SignalStats::default(),
+            ay: SignalStats::default(),
+            beta_deg: SignalStats::default(),
+            path_dev: SignalStats::default(),
+            ltr_max: 0.0,
+            corners: vec![CornerAcc::default(); spans.len()],
+            spans,
+            side_lift_steps: [0; 2],
+            side_first_lift_s: [None; 2],
+            steps: 0,
+        }
+    }
+
+    /// Add one sample.
+    pub fn push(&mut self, x: &Sample) {
+        let dt = self.dt_s;
+        let deg = 180.0 / std::f64::consts::PI;
+        self.steps += 1;
+        for i in 0..3 {
+            self.seat[i].push(x.seat_accel_body_m_s2[i]);
+            self.cg[i].push(x.accel_body_m_s2[i]);
+        }
+        self.motion_sickness.push(x.seat_accel_body_m_s2[2]);
+        // Rotational accelerations by differencing the body rates.
+        let rates = x.rates_body_rad_s;
+        for i in 0..3 {
+            let a = self.prev_rates.map_or(0.0, |p| (rates[i] - p[i]) / dt);
+            self.rot[i].push(a);
+        }
+        self.prev_rates = Some(rates);
+        self.roll_deg.push(x.attitude_rad[0] * deg);
+        self.pitch_deg.push(x.attitude_rad[1] * deg);
+        self.roll_rate_deg_s.push(rates[0] * deg);
+        self.yaw_rate_deg_s.push(rates[2] * deg);
+        self.ay.push(x.accel_body_m_s2[1]);
+        self.beta_deg
+            .push(x.velocity_body_m_s[1].atan2(x.velocity_body_m_s[0].abs().max(0.5)) * deg);
+        self.path_dev.push(x.path_deviation_m);
+        if x.corners.len() == 4 {
+            let fz: Vec<f64> = x.corners.iter().map(|c| c.tire.fz_n).collect();
+            let tot: f64 = fz.iter().sum();
+            if tot > 0.0 {
+                self.ltr_max = self
+                    .ltr_max
+                    .max(((fz[0] + fz[2]) - (fz[1] + fz[3])).abs() / tot);
+            }
+            // Both wheels of one side (left: fl, rl; right: fr, rr) off the ground.
+            for (side, (a, b)) in [(0, 2), (1, 3)].into_iter().enumerate() {
+                if fz[a] <= WHEEL_LIFT_LOAD_N && fz[b] <= WHEEL_LIFT_LOAD_N {
+                    self.side_lift_steps[side] += 1;
+                    self.side_first_lift_s[side].get_or_insert(x.time_s);
+                }
+            }
+        }
+        for (k, c) in x.corners.iter().enumerate() {
+            let Some(a) = self.corners.get_mut(k) else {
+                continue;
+            };
+            a.fz.push(c.tire.fz_n);
+            if c.tire.fz_n <= WHEEL_LIFT_LOAD_N {
+                a.lift_steps += 1;
+                a.first_lift_s.get_or_insert(x.time_s);
+            }
+            a.travel.push(c.suspension_travel_m);
+            a.phi.push(c.damper.bypass_open_fraction);
+            a.pos.push(c.damper_position_m);
+            if let Some((lo, hi)) = self.spans[k]
+                && c.damper_position_m > lo
+                && c.damper_position_m < hi
+            {
+                a.in_span_steps += 1;
+            }
+            a.energy_j += c.damper_power_w * dt;
+            a.force.push(c.damper.force_n);
+            a.vel.push(c.damper_velocity_m_s);
+        }
+    }
+}
+
+fn comfort_json(acc: &[ComfortAccumulator; 3], rot: &[ComfortAccumulator; 3]) -> Value {
+    let [x, y, z] = [acc[0].finish(), acc[1].finish(), acc[2].finish()];
+    let r: Vec<ComfortMeasures> = rot.iter().map(|a| a.finish()).collect();
     let av = (x.aw.powi(2) + y.aw.powi(2) + z.aw.powi(2)).sqrt();
     let av_rot =
         (av * av + (0.63 * r[0].aw).powi(2) + (0.4 * r[1].aw).powi(2) + (0.2 * r[2].aw).powi(2))
@@ -34,37 +176,30 @@ fn comfort_point(acc: [&[f64]; 3], rot: [&[f64]; 3], fs: f64) -> Value {
     })
 }
 
+/// A metric that means nothing for this run: `null` in the group, its reason under the
+/// group's `null_reasons`.
+fn not_applicable(group: &mut Map<String, Value>, key: &str, reason: impl Into<String>) {
+    group.insert(key.into(), Value::Null);
+    let reasons = group
+        .entry("null_reasons")
+        .or_insert_with(|| Value::Object(Map::new()));
+    if let Value::Object(m) = reasons {
+        m.insert(key.into(), Value::String(reason.into()));
+    }
+}
+
+/// Peak |roll| below which a run has no sustained roll to overshoot, °.
+pub const MIN_SUSTAINED_ROLL_DEG: f64 = 0.5;
+
 /// All metrics of a run.
 pub fn run_metrics(setup: &RunSetup, r: &RunResult) -> Value {
-    let s = &r.samples;
+    let a = &r.metrics;
     let dt = setup.scenario.dt_s;
-    let fs = 1.0 / dt;
-    let d = setup.scenario.duration_s;
-    let col = |f: &dyn Fn(&super::Sample) -> f64| -> Vec<f64> { s.iter().map(f).collect() };
-    let t = col(&|x| x.time_s);
-    let seat: Vec<Vec<f64>> = (0..3)
-        .map(|i| col(&|x| x.seat_accel_body_m_s2[i]))
-        .collect();
-    let cg: Vec<Vec<f64>> = (0..3).map(|i| col(&|x| x.accel_body_m_s2[i])).collect();
-    // Rotational accelerations by differencing the body rates.
-    let rot: Vec<Vec<f64>> = (0..3)
-        .map(|i| {
-            let w = col(&|x| x.rates_body_rad_s[i]);
-            let mut a = vec![0.0; w.len()];
-            for k in 1..w.len() {
-                a[k] = (w[k] - w[k - 1]) / dt;
-            }
-            a
-        })
-        .collect();
-    let seat_c = comfort_point(
-        [&seat[0], &seat[1], &seat[2]],
-        [&rot[0], &rot[1], &rot[2]],
-        fs,
-    );
-    let cg_c = comfort_point([&cg[0], &cg[1], &cg[2]], [&rot[0], &rot[1], &rot[2]], fs);
-    let motion_sickness = comfort(&seat[2], fs, Weighting::Wf);
-    let comfort_json = json!({
+    let simulated_s = a.steps as f64 * dt;
+    let deg = 180.0 / std::f64::consts::PI;
+    let seat_c = comfort_json(&a.seat, &a.rot);
+    let cg_c = comfort_json(&a.cg, &a.rot);
+    let comfort_group = json!({
         "aw_z_m_s2": seat_c["z"]["aw_m_s2"],
         "vdv_z_m_s1_75": seat_c["z"]["vdv_m_s1_75"],
         "mtvv_z_m_s2": seat_c["z"]["mtvv_m_s2"],
@@ -72,48 +207,85 @@ pub fn run_metrics(setup: &RunSetup, r: &RunResult) -> Value {
         "aw_x_m_s2": seat_c["x"]["aw_m_s2"],
         "aw_y_m_s2": seat_c["y"]["aw_m_s2"],
         "vibration_total_value_m_s2": seat_c["vibration_total_value_m_s2"],
-        "motion_sickness_aw_z_m_s2": motion_sickness.aw,
+        "motion_sickness_aw_z_m_s2": a.motion_sickness.finish().aw,
         "seat": seat_c,
         "cg": cg_c,
         "point": "driver seat (body frame, kinematic acceleration without gravity)",
     });
-    // Handling.
-    let deg = 180.0 / std::f64::consts::PI;
-    let roll = col(&|x| x.attitude_rad[0] * deg);
-    let pitch = col(&|x| x.attitude_rad[1] * deg);
-    let roll_rate = col(&|x| x.rates_body_rad_s[0] * deg);
-    let yaw_rate = col(&|x| x.rates_body_rad_s[2] * deg);
-    let ay = col(&|x| x.accel_body_m_s2[1]);
-    let beta = col(&|x| x.velocity_body_m_s[1].atan2(x.velocity_body_m_s[0].abs().max(0.5)) * deg);
-    let dev = col(&|x| x.path_deviation_m);
-    let n_c = s.first().map_or(0, |x| x.corners.len());
-    let ids = r.info.corners.clone();
-    let mut ltr_max: f64 = 0.0;
-    if n_c == 4 {
-        for x in s {
-            let fz: Vec<f64> = x.corners.iter().map(|c| c.tire.fz_n).collect();
-            let tot: f64 = fz.iter().sum();
-            if tot > 0.0 {
-                ltr_max = ltr_max.max(((fz[0] + fz[2]) - (fz[1] + fz[3])).abs() / tot);
-            }
-        }
-    }
-    let mut handling = Map::new();
-    handling.insert("peak_roll_deg".into(), json!(peak_abs(&roll)));
-    handling.insert("peak_roll_rate_deg_s".into(), json!(peak_abs(&roll_rate)));
-    handling.insert(
-        "roll_overshoot_pct".into(),
-        json!(sustained_overshoot_pct(&t, &roll)),
+    // The history-based measures come from the bounded record.
+    let rec = r.record.samples();
+    let t: Vec<f64> = rec.iter().map(|x| x.time_s).collect();
+    let roll: Vec<f64> = rec.iter().map(|x| x.attitude_rad[0] * deg).collect();
+    let steering_none = matches!(
+        setup.scenario.steering,
+        SteeringSpec::Open(SteeringProgram::None)
     );
-    handling.insert("peak_pitch_deg".into(), json!(peak_abs(&pitch)));
-    handling.insert("peak_lateral_accel_m_s2".into(), json!(peak_abs(&ay)));
-    handling.insert("peak_yaw_rate_deg_s".into(), json!(peak_abs(&yaw_rate)));
-    handling.insert("peak_sideslip_deg".into(), json!(peak_abs(&beta)));
-    handling.insert("peak_lateral_load_transfer_ratio".into(), json!(ltr_max));
-    if matches!(setup.scenario.steering, SteeringSpec::Path { .. }) {
-        handling.insert("max_path_deviation_m".into(), json!(peak_abs(&dev)));
-        handling.insert("rms_path_deviation_m".into(), json!(rms(&dev)));
+    let mut handling = Map::new();
+    handling.insert("peak_roll_deg".into(), json!(a.roll_deg.peak_abs()));
+    handling.insert(
+        "peak_roll_rate_deg_s".into(),
+        json!(a.roll_rate_deg_s.peak_abs()),
+    );
+    if steering_none {
+        not_applicable(
+            &mut handling,
+            "roll_overshoot_pct",
+            "no steering input: the run has no sustained roll to overshoot",
+        );
+    } else if a.roll_deg.peak_abs() < MIN_SUSTAINED_ROLL_DEG {
+        not_applicable(
+            &mut handling,
+            "roll_overshoot_pct",
+            format!(
+                "peak |roll| {:.2}° is below {MIN_SUSTAINED_ROLL_DEG}°: no sustained roll to overshoot",
+                a.roll_deg.peak_abs()
+            ),
+        );
+    } else {
+        handling.insert(
+            "roll_overshoot_pct".into(),
+            json!(sustained_overshoot_pct(&t, &roll)),
+        );
     }
+    handling.insert("peak_pitch_deg".into(), json!(a.pitch_deg.peak_abs()));
+    handling.insert("peak_lateral_accel_m_s2".into(), json!(a.ay.peak_abs()));
+    handling.insert(
+        "peak_yaw_rate_deg_s".into(),
+        json!(a.yaw_rate_deg_s.peak_abs()),
+    );
+    handling.insert("peak_sideslip_deg".into(), json!(a.beta_deg.peak_abs()));
+    handling.insert("peak_lateral_load_transfer_ratio".into(), json!(a.ltr_max));
+    if matches!(setup.scenario.steering, SteeringSpec::Path { .. }) {
+        handling.insert("max_path_deviation_m".into(), json!(a.path_dev.peak_abs()));
+        handling.insert("rms_path_deviation_m".into(), json!(a.path_dev.rms()));
+    }
+    let rollover = match r.end {
+        RunEnd::Rollover {
+            time_s,
+            roll_deg,
+            tipping_angle_deg,
+        } => json!({
+            "occurred": true,
+            "time_s": time_s,
+            "roll_deg": roll_deg,
+            "tipping_angle_deg": tipping_angle_deg,
+            "criterion": "|roll| beyond the static tipping angle atan(track / (2 · CoM height)); the run ends there",
+        }),
+        RunEnd::Completed => json!({"occurred": false}),
+    };
+    handling.insert("rollover".into(), rollover);
+    let sides = ["left", "right"];
+    let mut two_wheel = Map::new();
+    for (i, side) in sides.iter().enumerate() {
+        two_wheel.insert(
+            (*side).into(),
+            json!({
+                "lift_time_s": a.side_lift_steps[i] as f64 * dt,
+                "first_lift_s": a.side_first_lift_s[i],
+            }),
+        );
+    }
+    handling.insert("two_wheel_lift".into(), Value::Object(two_wheel));
     if let SteeringSpec::Open(SteeringProgram::Step {
         start_s,
         angle_rad,
@@ -121,86 +293,136 @@ pub fn run_metrics(setup: &RunSetup, r: &RunResult) -> Value {
     }) = setup.scenario.steering
     {
         let t0 = start_s + 0.5 * angle_rad.abs() / rate_rad_s;
-        let yr = step_response(&t, &yaw_rate, t0);
-        let la = step_response(&t, &ay, t0);
-        let sw = angle_rad * deg;
-        handling.insert(
-            "step_steer".into(),
-            json!({
-                "t0_s": t0,
-                "yaw_rate_response_time_s": yr.response_time_s,
-                "yaw_rate_peak_response_time_s": yr.peak_response_time_s,
-                "yaw_rate_overshoot_pct": yr.overshoot_pct,
-                "lateral_accel_response_time_s": la.response_time_s,
-                "steady_yaw_rate_gain_1_s": yr.steady / sw,
-                "steady_lateral_accel_gain_m_s2_per_deg": la.steady / sw,
-                "steady_lateral_accel_m_s2": la.steady,
-                "roll_gradient_deg_per_m_s2": mean(&roll[roll.len().saturating_sub((1.0 / dt) as usize)..]) / la.steady,
-            }),
-        );
+        if let RunEnd::Rollover { time_s, .. } = r.end {
+            not_applicable(
+                &mut handling,
+                "step_steer",
+                format!("the vehicle rolled over at t = {time_s:.3} s: no steady state"),
+            );
+        } else if t.last().copied().unwrap_or(0.0) < t0 + 2.0 {
+            not_applicable(
+                &mut handling,
+                "step_steer",
+                format!(
+                    "the run ends {:.2} s after the step's mid-point: at least 2 s are needed to reach a steady state",
+                    t.last().copied().unwrap_or(0.0) - t0
+                ),
+            );
+        } else {
+            let yaw_rate: Vec<f64> = rec.iter().map(|x| x.rates_body_rad_s[2] * deg).collect();
+            let ay: Vec<f64> = rec.iter().map(|x| x.accel_body_m_s2[1]).collect();
+            let yr = step_response(&t, &yaw_rate, t0);
+            let la = step_response(&t, &ay, t0);
+            let sw = angle_rad * deg;
+            let stride_steps = r.record.stride();
+            let last_s = (1.0 / (dt * stride_steps as f64)).round() as usize;
+            let mut st = Map::new();
+            st.insert("t0_s".into(), json!(t0));
+            st.insert("record_interval_s".into(), json!(dt * stride_steps as f64));
+            st.insert("yaw_rate_response_time_s".into(), json!(yr.response_time_s));
+            st.insert(
+                "yaw_rate_peak_response_time_s".into(),
+                json!(yr.peak_response_time_s),
+            );
+            st.insert("yaw_rate_overshoot_pct".into(), json!(yr.overshoot_pct));
+            st.insert(
+                "lateral_accel_response_time_s".into(),
+                json!(la.response_time_s),
+            );
+            st.insert("steady_yaw_rate_gain_1_s".into(), json!(yr.steady / sw));
+            st.insert(
+                "steady_lateral_accel_gain_m_s2_per_deg".into(),
+                json!(la.steady / sw),
+            );
+            st.insert("steady_lateral_accel_m_s2".into(), json!(la.steady));
+            if la.steady.abs() < 0.1 {
+                not_applicable(
+                    &mut st,
+                    "roll_gradient_deg_per_m_s2",
+                    format!(
+                        "steady lateral acceleration {:.3} m/s² is too small for a gradient",
+                        la.steady
+                    ),
+                );
+            } else {
+                st.insert(
+                    "roll_gradient_deg_per_m_s2".into(),
+                    json!(mean(&roll[roll.len().saturating_sub(last_s)..]) / la.steady),
+                );
+            }
+            handling.insert("step_steer".into(), Value::Object(st));
+        }
     }
     // Road holding, suspension, damper, per corner.
     let (mut rh, mut su, mut da) = (Map::new(), Map::new(), Map::new());
     let (mut ratios, mut min_load, mut lift_time) = (Vec::new(), f64::INFINITY, 0.0f64);
-    for (k, id) in ids.iter().enumerate() {
-        let fz: Vec<f64> = s.iter().map(|x| x.corners[k].tire.fz_n).collect();
-        let fz0 = mean(&fz);
-        let dyn_rms = rms(&fz.iter().map(|v| v - fz0).collect::<Vec<_>>());
-        let lift = fz.iter().filter(|v| **v <= 1.0).count() as f64 * dt;
-        let minf = fz.iter().cloned().fold(f64::INFINITY, f64::min);
+    for (k, id) in r.info.corners.iter().enumerate() {
+        let c = &a.corners[k];
+        let fz0 = c.fz.mean();
+        let dyn_rms = c.fz.std();
+        let lift = c.lift_steps as f64 * dt;
         ratios.push(dyn_rms / fz0.max(1.0));
-        min_load = min_load.min(minf);
+        min_load = min_load.min(c.fz.min());
         lift_time = lift_time.max(lift);
-        rh.insert(id.as_str().into(), json!({"rms_dynamic_tire_load_ratio": dyn_rms / fz0.max(1.0), "mean_tire_load_n": fz0, "min_tire_load_n": minf, "wheel_lift_time_s": lift}));
-        let travel: Vec<f64> = s.iter().map(|x| x.corners[k].suspension_travel_m).collect();
-        let travel_mean = mean(&travel);
-        let phi: Vec<f64> = s
-            .iter()
-            .map(|x| x.corners[k].damper.bypass_open_fraction)
-            .collect();
-        let pos: Vec<f64> = s.iter().map(|x| x.corners[k].damper_position_m).collect();
-        let in_span = match r.info.bypass_spans_m[k] {
-            Some((lo, hi)) => {
-                pos.iter().filter(|p| **p > lo && **p < hi).count() as f64 / pos.len().max(1) as f64
-            }
-            None => 0.0,
+        rh.insert(
+            id.as_str().into(),
+            json!({
+                "rms_dynamic_tire_load_ratio": dyn_rms / fz0.max(1.0),
+                "mean_tire_load_n": fz0,
+                "min_tire_load_n": c.fz.min(),
+                "wheel_lift_time_s": lift,
+                "first_wheel_lift_s": c.first_lift_s,
+            }),
+        );
+        let in_span = if r.info.bypass_spans_m[k].is_some() {
+            c.in_span_steps as f64 / a.steps.max(1) as f64
+        } else {
+            0.0
         };
-        let energy: f64 = s.iter().map(|x| x.corners[k].damper_power_w).sum::<f64>() * dt;
         su.insert(
             id.as_str().into(),
             json!({
-                "max_bump_travel_m": travel.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-                "max_rebound_travel_m": -travel.iter().cloned().fold(f64::INFINITY, f64::min),
-                "rms_travel_m": rms(&travel.iter().map(|v| v - travel_mean).collect::<Vec<_>>()),
+                "max_bump_travel_m": c.travel.max(),
+                "max_rebound_travel_m": -c.travel.min(),
+                "rms_travel_m": c.travel.std(),
                 "fraction_in_bypass_span": in_span,
-                "mean_bypass_open_fraction": mean(&phi),
-                "damper_position_min_m": pos.iter().cloned().fold(f64::INFINITY, f64::min),
-                "damper_position_max_m": pos.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+                "mean_bypass_open_fraction": c.phi.mean(),
+                "damper_position_min_m": c.pos.min(),
+                "damper_position_max_m": c.pos.max(),
             }),
         );
-        let force: Vec<f64> = s.iter().map(|x| x.corners[k].damper.force_n).collect();
-        let vel: Vec<f64> = s.iter().map(|x| x.corners[k].damper_velocity_m_s).collect();
-        da.insert(id.as_str().into(), json!({"energy_dissipated_j": energy, "peak_force_n": peak_abs(&force), "rms_velocity_m_s": rms(&vel), "peak_velocity_m_s": peak_abs(&vel)}));
+        da.insert(
+            id.as_str().into(),
+            json!({
+                "energy_dissipated_j": c.energy_j,
+                "peak_force_n": c.force.peak_abs(),
+                "rms_velocity_m_s": c.vel.rms(),
+                "peak_velocity_m_s": c.vel.peak_abs(),
+            }),
+        );
     }
+    let total_energy: f64 = a.corners.iter().map(|c| c.energy_j).sum();
     json!({
         "scenario": setup.scenario.name,
         "damper": setup.damper_name,
         "vehicle": setup.vehicle.name,
         "road": setup.road.name,
-        "duration_s": d,
+        "duration_s": simulated_s,
+        "requested_duration_s": setup.scenario.duration_s,
         "dt_s": dt,
-        "steps": s.len(),
+        "steps": a.steps,
         "wall_time_s": r.wall_time_s,
-        "real_time_factor": d / r.wall_time_s,
-        "comfort": comfort_json,
+        "real_time_factor": simulated_s / r.wall_time_s,
+        "comfort": comfort_group,
         "handling": Value::Object(handling),
         "road_holding": {
             "rms_dynamic_tire_load_ratio": mean(&ratios),
             "min_tire_load_n": min_load,
             "wheel_lift_time_s": lift_time,
+            "wheel_lift_load_threshold_n": WHEEL_LIFT_LOAD_N,
             "corners": Value::Object(rh),
         },
         "suspension": {"corners": Value::Object(su)},
-        "damper": {"total_energy_dissipated_j": da.values().map(|v| v["energy_dissipated_j"].as_f64().unwrap_or(0.0)).sum::<f64>(), "corners": Value::Object(da)},
+        "damper": {"total_energy_dissipated_j": total_energy, "corners": Value::Object(da)},
     })
 }

@@ -170,14 +170,31 @@ impl SteeringSpec {
     }
 }
 
-/// Set a dotted `key` in a TOML table to `value` (parsed as a TOML value; bare words are
-/// strings).
+/// Set a dotted `key` in a TOML table to `value`: one TOML value (number, boolean, quoted
+/// string, array, inline table) with nothing after it, or a bare word of letters, digits and
+/// `_ . / : + -` taken as a string (`--set road=../roads/flat.toml`).
 pub fn apply_override(table: &mut toml::Table, key: &str, value: &str) -> Result<(), String> {
-    let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
-        Ok(t) => t["v"].clone(),
-        Err(_) => toml::Value::String(value.to_string()),
+    let parsed: toml::Value = match value.parse::<toml::Value>() {
+        Ok(v) => v,
+        Err(e) => {
+            let bare = !value.is_empty()
+                && value
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "_./:+-".contains(c));
+            if bare {
+                toml::Value::String(value.to_string())
+            } else {
+                return Err(format!(
+                    "`{value}` is not one TOML value (a number, true/false, a \"quoted string\", an array) nor a bare word, or has content after the value: {}",
+                    e.to_string().trim_end()
+                ));
+            }
+        }
     };
     let mut parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.trim().is_empty()) {
+        return Err(format!("`{key}` has an empty key segment"));
+    }
     let last = parts.pop().ok_or("empty key")?;
     let mut t = table;
     for p in parts {
@@ -186,6 +203,11 @@ pub fn apply_override(table: &mut toml::Table, key: &str, value: &str) -> Result
             .or_insert_with(|| toml::Value::Table(toml::Table::new()))
             .as_table_mut()
             .ok_or_else(|| format!("`{p}` in `{key}` is not a table"))?;
+    }
+    if matches!(t.get(last), Some(toml::Value::Table(_))) && !parsed.is_table() {
+        return Err(format!(
+            "`{key}` is a table in the scenario; set one of its keys (`{key}.KEY=VALUE`)"
+        ));
     }
     t.insert(last.to_string(), parsed);
     Ok(())
@@ -208,9 +230,7 @@ impl Scenario {
             apply_override(&mut table, k.trim(), v.trim())
                 .map_err(|e| perr(format!("--set `{o}`: {e}")))?;
         }
-        let raw: RawScenario = table
-            .try_into()
-            .map_err(|e: toml::de::Error| perr(e.to_string().trim_end().into()))?;
+        let raw: RawScenario = crate::input::deserialize_table(path, table)?;
         let bad = |key: &str, value: f64, reason: &str| ScenarioError::Invalid {
             path: path.to_path_buf(),
             key: key.into(),
@@ -224,6 +244,9 @@ impl Scenario {
                 Err(bad(key, v, "must be a positive number"))
             }
         };
+        let range = |key: &str, v: f64, lo: f64, hi: f64, why: &str| {
+            crate::input::check_range(path, key, v, lo, hi, why)
+        };
         let dt = pos("dt_s", raw.dt_s)?;
         if dt > 0.005 {
             return Err(bad(
@@ -232,16 +255,111 @@ impl Scenario {
                 "steps above 5 ms do not resolve wheel hop (about 11 Hz) and tyre slip dynamics",
             ));
         }
+        range(
+            "dt_s",
+            dt,
+            1e-5,
+            0.005,
+            "below 10 µs a run of seconds takes hours of wall time for no accuracy gained",
+        )?;
         let duration = pos("duration_s", raw.duration_s)?;
-        if raw.settle_s < 0.0 || !raw.settle_s.is_finite() {
-            return Err(bad("settle_s", raw.settle_s, "must not be negative"));
-        }
+        range(
+            "duration_s",
+            duration,
+            dt,
+            1e6,
+            "at least one step, at most 1e6 s (11.6 days) of simulated time",
+        )?;
+        range(
+            "settle_s",
+            raw.settle_s,
+            0.0,
+            60.0,
+            "settling at standstill takes a few seconds",
+        )?;
         let csv_rate = pos("csv_rate_hz", raw.csv_rate_hz)?;
-        if let SpeedProgram::Hold { speed_kph } = raw.speed
-            && !(speed_kph.is_finite() && speed_kph >= 0.0)
-        {
-            return Err(bad("speed.speed_kph", speed_kph, "must not be negative"));
+        range(
+            "csv_rate_hz",
+            csv_rate,
+            1e-3,
+            1.0 / dt + 1e-9,
+            "the time series cannot be written faster than the step rate 1/dt_s",
+        )?;
+        let kph = |key: &str, v: f64| {
+            range(
+                key,
+                v,
+                0.0,
+                400.0,
+                "0 to 400 km/h: beyond it no road vehicle and no tyre model applies",
+            )
+        };
+        match raw.speed {
+            SpeedProgram::Hold { speed_kph } => {
+                kph("speed.speed_kph", speed_kph)?;
+            }
+            SpeedProgram::Ramp {
+                from_kph,
+                to_kph,
+                start_s,
+                rate_m_s2,
+            } => {
+                kph("speed.from_kph", from_kph)?;
+                kph("speed.to_kph", to_kph)?;
+                range(
+                    "speed.start_s",
+                    start_s,
+                    0.0,
+                    duration,
+                    "the ramp starts within the run",
+                )?;
+                range(
+                    "speed.rate_m_s2",
+                    rate_m_s2,
+                    1e-3,
+                    15.0,
+                    "a positive rate up to 15 m/s² (1.5 g); its sign follows from the speeds",
+                )?;
+            }
         }
+        let start = |v: f64| {
+            range(
+                "steering.start_s",
+                v,
+                0.0,
+                duration,
+                "the manoeuvre starts within the run",
+            )
+        };
+        let angle = |key: &str, v: f64| {
+            range(
+                key,
+                v.abs(),
+                1e-3,
+                720.0,
+                "a steering-wheel angle of magnitude up to two turns",
+            )
+            .map(|_| v)
+        };
+        let rate = |key: &str, v: f64| {
+            range(
+                key,
+                v.abs(),
+                1e-3,
+                2000.0,
+                "a steering-wheel rate of magnitude up to 2000 °/s",
+            )
+            .map(|_| v)
+        };
+        let freq = |v: f64| {
+            range(
+                "steering.frequency_hz",
+                v,
+                1e-3,
+                5.0,
+                "a driver's or robot's steering input up to 5 Hz",
+            )
+        };
         let d = std::f64::consts::PI / 180.0;
         let steering = match raw.steering.unwrap_or(RawSteering::None) {
             RawSteering::None => SteeringSpec::Open(SteeringProgram::None),
@@ -255,18 +373,21 @@ impl Scenario {
                 angle_deg,
                 rate_deg_s,
             } => SteeringSpec::Open(SteeringProgram::Step {
-                start_s,
-                angle_rad: angle_deg * d,
-                rate_rad_s: pos("steering.rate_deg_s", rate_deg_s)? * d,
+                start_s: start(start_s)?,
+                angle_rad: angle("steering.angle_deg", angle_deg)? * d,
+                rate_rad_s: pos(
+                    "steering.rate_deg_s",
+                    rate("steering.rate_deg_s", rate_deg_s)?,
+                )? * d,
             }),
             RawSteering::Ramp {
                 start_s,
                 rate_deg_s,
                 max_deg,
             } => SteeringSpec::Open(SteeringProgram::Ramp {
-                start_s,
-                rate_rad_s: rate_deg_s * d,
-                max_rad: max_deg * d,
+                start_s: start(start_s)?,
+                rate_rad_s: rate("steering.rate_deg_s", rate_deg_s)? * d,
+                max_rad: angle("steering.max_deg", max_deg)? * d,
             }),
             RawSteering::Sine {
                 start_s,
@@ -274,10 +395,16 @@ impl Scenario {
                 frequency_hz,
                 cycles,
             } => SteeringSpec::Open(SteeringProgram::Sine {
-                start_s,
-                amplitude_rad: amplitude_deg * d,
-                frequency_hz: pos("steering.frequency_hz", frequency_hz)?,
-                cycles: pos("steering.cycles", cycles)?,
+                start_s: start(start_s)?,
+                amplitude_rad: angle("steering.amplitude_deg", amplitude_deg)? * d,
+                frequency_hz: freq(frequency_hz)?,
+                cycles: range(
+                    "steering.cycles",
+                    cycles,
+                    1e-3,
+                    1000.0,
+                    "a positive number of cycles",
+                )?,
             }),
             RawSteering::SineWithDwell {
                 start_s,
@@ -285,10 +412,16 @@ impl Scenario {
                 frequency_hz,
                 dwell_s,
             } => SteeringSpec::Open(SteeringProgram::SineWithDwell {
-                start_s,
-                amplitude_rad: amplitude_deg * d,
-                frequency_hz: pos("steering.frequency_hz", frequency_hz)?,
-                dwell_s,
+                start_s: start(start_s)?,
+                amplitude_rad: angle("steering.amplitude_deg", amplitude_deg)? * d,
+                frequency_hz: freq(frequency_hz)?,
+                dwell_s: range(
+                    "steering.dwell_s",
+                    dwell_s,
+                    0.0,
+                    10.0,
+                    "a dwell of 0 to 10 s",
+                )?,
             }),
             RawSteering::Path {
                 path: p,
@@ -305,15 +438,46 @@ impl Scenario {
                         reason: "expected iso3888_1, iso3888_2 or corner_90".into(),
                     });
                 }
+                if p != "corner_90" {
+                    for (k, v) in [
+                        ("steering.corner_radius_m", corner_radius_m),
+                        ("steering.approach_m", approach_m),
+                    ] {
+                        if let Some(v) = v {
+                            return Err(bad(k, v, "applies only to path = \"corner_90\""));
+                        }
+                    }
+                }
                 SteeringSpec::Path {
                     path: p,
-                    preview_s: pos("steering.preview_s", preview_s)?,
-                    min_lookahead_m: pos("steering.min_lookahead_m", min_lookahead_m)?,
-                    corner_radius_m: pos(
+                    preview_s: range(
+                        "steering.preview_s",
+                        preview_s,
+                        0.01,
+                        5.0,
+                        "a driver's preview of up to 5 s",
+                    )?,
+                    min_lookahead_m: range(
+                        "steering.min_lookahead_m",
+                        min_lookahead_m,
+                        0.1,
+                        200.0,
+                        "a look-ahead of up to 200 m",
+                    )?,
+                    corner_radius_m: range(
                         "steering.corner_radius_m",
                         corner_radius_m.unwrap_or(75.0),
+                        5.0,
+                        2000.0,
+                        "a road bend of 5 m (a hairpin) to 2 km",
                     )?,
-                    approach_m: pos("steering.approach_m", approach_m.unwrap_or(60.0))?,
+                    approach_m: range(
+                        "steering.approach_m",
+                        approach_m.unwrap_or(60.0),
+                        1.0,
+                        5000.0,
+                        "a straight approach of up to 5 km",
+                    )?,
                 }
             }
         };

@@ -53,7 +53,7 @@ pub struct VehicleStatics {
     pub sources: Vec<String>,
 }
 
-fn subtree_mass(cfg: &VehicleConfig, link: &str) -> f64 {
+pub(crate) fn subtree_mass(cfg: &VehicleConfig, link: &str) -> f64 {
     let mut m = cfg.urdf.links[link].mass_kg;
     for j in cfg.urdf.joints.iter().filter(|j| j.parent == link) {
         m += subtree_mass(cfg, &j.child);

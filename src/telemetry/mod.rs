@@ -60,6 +60,11 @@ struct Visual {
 #[derive(Clone)]
 pub struct Recorder {
     streams: Vec<RecordingStream>,
+    /// What each stream goes to, in the order of `streams`.
+    sinks: Vec<Sink>,
+    /// The `.rrd` file being written under its temporary name, renamed into place by
+    /// [`Recorder::flush`].
+    staged: std::sync::Arc<std::sync::Mutex<Option<crate::output::Staged>>>,
     /// Removal of the recording file this one replaces, running in the background.
     replaced: std::sync::Arc<std::sync::Mutex<Replaced>>,
 }
@@ -112,8 +117,14 @@ impl Recorder {
             }
             _ => None,
         };
+        let staged = target.rrd.as_deref().map(crate::output::Staged::new);
+        let (sinks, streams) = streams(target, staged.as_ref(), recording_id)?
+            .into_iter()
+            .unzip();
         Ok(Self {
-            streams: streams(target, recording_id)?,
+            streams,
+            sinks,
+            staged: std::sync::Arc::new(std::sync::Mutex::new(staged)),
             replaced: std::sync::Arc::new(std::sync::Mutex::new(Replaced(replaced))),
         })
     }
@@ -132,11 +143,26 @@ impl Recorder {
         Ok(())
     }
 
-    /// Wait until everything is written (and the replaced recording is deleted).
+    /// Wait until everything is written, move the `.rrd` file into place (and wait for the
+    /// replaced recording's deletion). A viewer that cannot be reached (`--spawn`,
+    /// `--connect`) is reported as a warning: the run's other outputs do not depend on it.
     pub fn flush(&self) -> anyhow::Result<()> {
-        for rec in &self.streams {
-            rec.flush_blocking()
-                .map_err(|e| anyhow::anyhow!("flushing the recording: {e}"))?;
+        for (rec, sink) in self.streams.iter().zip(&self.sinks) {
+            match sink {
+                Sink::File => rec
+                    .flush_blocking()
+                    .map_err(|e| anyhow::anyhow!("flushing the recording: {e}"))?,
+                Sink::Viewer(what) => {
+                    if let Err(e) = rec.flush_with_timeout(std::time::Duration::from_secs(20)) {
+                        eprintln!(
+                            "warning: {what}: the recording could not be delivered ({e}); the run's files are written all the same"
+                        );
+                    }
+                }
+            }
+        }
+        if let Some(staged) = self.staged.lock().ok().and_then(|mut s| s.take()) {
+            staged.commit()?;
         }
         if let Ok(mut r) = self.replaced.lock() {
             r.wait();
@@ -603,7 +629,7 @@ impl Observer for RunTrace {
         Ok(())
     }
 
-    fn observe_final(&mut self, _samples: &[Sample]) -> anyhow::Result<()> {
+    fn observe_final(&mut self) -> anyhow::Result<()> {
         if self.layout.is_some() {
             self.hand_over()?;
         }
@@ -704,31 +730,46 @@ fn blueprint(corners: &[String], scene_origin: &str) -> rerun::blueprint::Bluepr
     ]))
 }
 
-fn streams(target: &RecordingTarget, recording_id: &str) -> anyhow::Result<Vec<RecordingStream>> {
+/// Where a stream goes.
+#[derive(Debug, Clone, PartialEq)]
+enum Sink {
+    /// The `.rrd` file.
+    File,
+    /// A viewer (`--spawn` or `--connect URL`), named as the flag.
+    Viewer(String),
+}
+
+fn streams(
+    target: &RecordingTarget,
+    staged: Option<&crate::output::Staged>,
+    recording_id: &str,
+) -> anyhow::Result<Vec<(Sink, RecordingStream)>> {
     let b = || RecordingStreamBuilder::new("vsasim").recording_id(recording_id.to_string());
     let mut out = Vec::new();
-    if let Some(p) = &target.rrd {
+    if let (Some(p), Some(staged)) = (&target.rrd, staged) {
         if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)
                 .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
         }
-        out.push(
-            b().save(p)
+        out.push((
+            Sink::File,
+            b().save(staged.tmp_path())
                 .map_err(|e| anyhow::anyhow!("cannot write the recording {}: {e}", p.display()))?,
-        );
+        ));
     }
     if target.spawn {
-        out.push(b().spawn().map_err(|e| {
+        out.push((Sink::Viewer("--spawn".into()), b().spawn().map_err(|e| {
             anyhow::anyhow!("--spawn: could not start the Rerun viewer ({e}). Install one of the matching version, e.g. `pip install rerun-sdk==0.36.*` (it provides the `rerun` command), or use --rrd FILE and open it later")
-        })?);
+        })?));
     }
     if let Some(url) = &target.connect {
-        out.push(
+        out.push((
+            Sink::Viewer(format!("--connect {url}")),
             b().connect_grpc_opts(url.clone())
                 .map_err(|e| anyhow::anyhow!("--connect {url}: {e}"))?,
-        );
+        ));
     }
-    for r in &out {
+    for (_, r) in &out {
         r.set_log_time_enabled(false);
     }
     Ok(out)

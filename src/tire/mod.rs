@@ -89,52 +89,229 @@ pub struct TireParams {
 pub type TireError = crate::input::InputError;
 
 impl TireParams {
+    /// Check every value against its physical range (Pacejka, Tyre and Vehicle Dynamics,
+    /// 3rd ed., ch. 4 and Appendix 3: passenger-car to truck tyres, with margin); the error
+    /// names the file, the key, the value and the range.
+    pub fn validate(&self, path: &Path) -> Result<(), TireError> {
+        use crate::input::check_range as r;
+        let p = self;
+        r(
+            path,
+            "unloaded_radius_m",
+            p.unloaded_radius_m,
+            0.1,
+            1.5,
+            "moped to truck tyres",
+        )?;
+        r(
+            path,
+            "vertical_stiffness_n_m",
+            p.vertical_stiffness_n_m,
+            1e4,
+            2e7,
+            "radial stiffness of real tyres: passenger car about 2e5, truck about 1e6",
+        )?;
+        r(
+            path,
+            "vertical_damping_n_s_m",
+            p.vertical_damping_n_s_m,
+            0.0,
+            1e4,
+            "carcass damping is a few per cent of critical",
+        )?;
+        r(
+            path,
+            "nominal_load_n",
+            p.nominal_load_n,
+            500.0,
+            1e5,
+            "Fz0 of scooter to truck tyres",
+        )?;
+        r(
+            path,
+            "rolling_resistance_coefficient",
+            p.rolling_resistance_coefficient,
+            0.0,
+            0.05,
+            "0.006 to 0.015 on asphalt, at most 0.05 on loose ground",
+        )?;
+        r(
+            path,
+            "relaxation_length_longitudinal_m",
+            p.relaxation_length_longitudinal_m,
+            0.01,
+            3.0,
+            "measured 0.1 to 1 m",
+        )?;
+        r(
+            path,
+            "relaxation_length_lateral_m",
+            p.relaxation_length_lateral_m,
+            0.01,
+            3.0,
+            "about 0.5 to 2 unloaded radii",
+        )?;
+        r(
+            path,
+            "low_speed_m_s",
+            p.low_speed_m_s,
+            0.05,
+            5.0,
+            "fade speed of the low-speed slip damping",
+        )?;
+        r(
+            path,
+            "pcx1",
+            p.pcx1,
+            1.0,
+            2.0,
+            "Magic Formula shape factor C: a peak exists only for C > 1",
+        )?;
+        r(
+            path,
+            "pdx1",
+            p.pdx1,
+            0.3,
+            3.0,
+            "peak longitudinal friction coefficient",
+        )?;
+        r(
+            path,
+            "pdx2",
+            p.pdx2,
+            -1.0,
+            1.0,
+            "load sensitivity of the peak friction",
+        )?;
+        for (k, v) in [
+            ("pex1", p.pex1),
+            ("pex2", p.pex2),
+            ("pex3", p.pex3),
+            ("pey1", p.pey1),
+            ("pey2", p.pey2),
+        ] {
+            r(path, k, v, -10.0, 1.0, "curvature factor E is at most 1")?;
+        }
+        r(
+            path,
+            "pkx1",
+            p.pkx1,
+            5.0,
+            100.0,
+            "longitudinal slip stiffness over load at Fz0",
+        )?;
+        r(
+            path,
+            "pkx2",
+            p.pkx2,
+            -50.0,
+            50.0,
+            "load dependence of the slip stiffness",
+        )?;
+        r(
+            path,
+            "pkx3",
+            p.pkx3,
+            -5.0,
+            5.0,
+            "exponent of the load dependence",
+        )?;
+        r(
+            path,
+            "pcy1",
+            p.pcy1,
+            1.0,
+            2.0,
+            "Magic Formula shape factor C: a peak exists only for C > 1",
+        )?;
+        r(
+            path,
+            "pdy1",
+            p.pdy1.abs(),
+            0.3,
+            3.0,
+            "peak lateral friction coefficient (its magnitude; the sign is free)",
+        )?;
+        r(
+            path,
+            "pdy2",
+            p.pdy2,
+            -1.0,
+            1.0,
+            "load sensitivity of the peak friction",
+        )?;
+        r(
+            path,
+            "pky1",
+            p.pky1.abs(),
+            2.0,
+            50.0,
+            "cornering stiffness over Fz0 (its magnitude; the sign is free)",
+        )?;
+        r(
+            path,
+            "pky2",
+            p.pky2,
+            0.5,
+            10.0,
+            "load at the cornering stiffness' maximum over Fz0",
+        )?;
+        r(
+            path,
+            "rbx1",
+            p.rbx1,
+            1.0,
+            100.0,
+            "combined-slip weighting stiffness",
+        )?;
+        r(
+            path,
+            "rby1",
+            p.rby1,
+            1.0,
+            100.0,
+            "combined-slip weighting stiffness",
+        )?;
+        r(
+            path,
+            "rbx2",
+            p.rbx2,
+            -100.0,
+            100.0,
+            "combined-slip weighting slope",
+        )?;
+        r(
+            path,
+            "rby2",
+            p.rby2,
+            -100.0,
+            100.0,
+            "combined-slip weighting slope",
+        )?;
+        r(
+            path,
+            "rcx1",
+            p.rcx1,
+            0.5,
+            2.0,
+            "shape of the combined-slip weighting",
+        )?;
+        r(
+            path,
+            "rcy1",
+            p.rcy1,
+            0.5,
+            2.0,
+            "shape of the combined-slip weighting",
+        )?;
+        Ok(())
+    }
+
     /// Load and validate a tyre file.
     pub fn load(path: &Path) -> Result<Self, TireError> {
         let text = crate::input::read_text(path)?;
-        let p: Self = toml::from_str(&text).map_err(|e| TireError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().into(),
-        })?;
-        let pos = [
-            ("unloaded_radius_m", p.unloaded_radius_m),
-            ("vertical_stiffness_n_m", p.vertical_stiffness_n_m),
-            ("nominal_load_n", p.nominal_load_n),
-            (
-                "relaxation_length_longitudinal_m",
-                p.relaxation_length_longitudinal_m,
-            ),
-            ("relaxation_length_lateral_m", p.relaxation_length_lateral_m),
-            ("low_speed_m_s", p.low_speed_m_s),
-            ("pcx1", p.pcx1),
-            ("pcy1", p.pcy1),
-        ];
-        for (k, v) in pos {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(TireError::Invalid {
-                    path: path.to_path_buf(),
-                    key: k.into(),
-                    value: v.to_string(),
-                    reason: "must be a positive number".into(),
-                });
-            }
-        }
-        for (k, v) in [
-            ("vertical_damping_n_s_m", p.vertical_damping_n_s_m),
-            (
-                "rolling_resistance_coefficient",
-                p.rolling_resistance_coefficient,
-            ),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(TireError::Invalid {
-                    path: path.to_path_buf(),
-                    key: k.into(),
-                    value: v.to_string(),
-                    reason: "must not be negative".into(),
-                });
-            }
-        }
+        let p: Self = crate::input::parse_toml(path, &text)?;
+        p.validate(path)?;
         Ok(p)
     }
 

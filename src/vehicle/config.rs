@@ -10,6 +10,8 @@ use super::urdf::{UrdfJointKind, UrdfModel};
 use crate::damper::DamperSpec;
 use crate::input::InputError;
 use crate::tire::TireParams;
+use rapier3d_f64::glamx::DVec3;
+use rapier3d_f64::prelude::Pose;
 
 /// Corner identifiers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -177,12 +179,7 @@ impl VehicleConfig {
     /// Load `vehicle.toml` and its URDF, dampers and tyres.
     pub fn load(path: &Path) -> Result<Self, VehicleError> {
         let text = crate::input::read_text(path)?;
-        let raw: RawVehicle = toml::from_str(&text).map_err(|e| {
-            VehicleError::Input(InputError::Parse {
-                path: path.to_path_buf(),
-                message: e.to_string().trim_end().into(),
-            })
-        })?;
+        let raw: RawVehicle = crate::input::parse_toml(path, &text)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let bad = |element: &str, value: String, reason: &str| {
             VehicleError::Input(InputError::BadElement {
@@ -271,16 +268,7 @@ impl VehicleConfig {
                 ));
             }
             let damper: DamperSpec = match c.damper.parse::<DamperSpec>() {
-                Ok(DamperSpec::File(p)) if p.is_relative() => DamperSpec::File(dir.join(p)),
-                Ok(DamperSpec::Vsa { path, mode })
-                    if c.damper.contains(':') && path.is_relative() =>
-                {
-                    DamperSpec::Vsa {
-                        path: dir.join(path),
-                        mode,
-                    }
-                }
-                Ok(s) => s,
+                Ok(s) => s.relative_to(dir),
                 Err(e) => {
                     return Err(bad(
                         &k("damper"),
@@ -350,7 +338,118 @@ impl VehicleConfig {
                 "must be finite",
             ));
         }
-        Ok(Self {
+        if let Some(w) = driven
+            .iter()
+            .enumerate()
+            .find(|(i, w)| driven[..*i].contains(w))
+            .map(|(_, w)| *w)
+        {
+            return Err(bad(
+                "driven_wheels",
+                format!("\"{}\"", w.as_str()),
+                "is listed twice (each driven wheel gets its share of the torque once)",
+            ));
+        }
+        let range = |key: &str, v: f64, lo: f64, hi: f64, why: &str| {
+            crate::input::check_range(path, key, v, lo, hi, why).map_err(VehicleError::Input)
+        };
+        for (i, v) in raw.driver_seat_m.iter().enumerate() {
+            range(
+                &format!("driver_seat_m[{i}]"),
+                *v,
+                -5.0,
+                5.0,
+                "a seat within 5 m of the chassis origin",
+            )?;
+        }
+        range(
+            "steering_ratio",
+            raw.steering_ratio,
+            5.0,
+            30.0,
+            "racing cars about 10, passenger cars 12 to 20, trucks up to about 28",
+        )?;
+        range(
+            "width_m",
+            raw.width_m,
+            0.5,
+            3.0,
+            "road vehicles are 0.5 to 3 m wide",
+        )?;
+        range(
+            "max_drive_torque_nm",
+            raw.max_drive_torque_nm,
+            0.0,
+            5e4,
+            "total wheel torque of road vehicles",
+        )?;
+        range(
+            "max_brake_torque_nm",
+            raw.max_brake_torque_nm,
+            0.0,
+            5e4,
+            "total brake torque of road vehicles",
+        )?;
+        range(
+            "anti_roll_bar_front_n_m",
+            raw.anti_roll_bar_front_n_m,
+            0.0,
+            2e5,
+            "anti-roll bar rate at the wheels",
+        )?;
+        range(
+            "anti_roll_bar_rear_n_m",
+            raw.anti_roll_bar_rear_n_m,
+            0.0,
+            2e5,
+            "anti-roll bar rate at the wheels",
+        )?;
+        for (id, c) in &raw.corners {
+            let k = |name: &str| format!("corners.{id}.{name}");
+            range(
+                &k("spring_rate_n_m"),
+                c.spring_rate_n_m,
+                1e3,
+                1e6,
+                "coil springs of road vehicles",
+            )?;
+            range(
+                &k("spring_preload_n"),
+                c.spring_preload_n,
+                0.0,
+                1e5,
+                "spring preload",
+            )?;
+            range(
+                &k("bump_stop_clearance_m"),
+                c.bump_stop_clearance_m,
+                0.005,
+                0.3,
+                "wheel travel to the bump stop",
+            )?;
+            range(
+                &k("rebound_stop_clearance_m"),
+                c.rebound_stop_clearance_m,
+                0.005,
+                0.3,
+                "wheel travel to the rebound stop",
+            )?;
+            range(
+                &k("stop_rate_n_m"),
+                c.stop_rate_n_m,
+                1e4,
+                1e7,
+                "elastomer stops at the wheel",
+            )?;
+            range(
+                &k("piston_offset_from_groove_center_mm"),
+                c.piston_offset_from_groove_center_mm,
+                -100.0,
+                100.0,
+                "a design piston position within 100 mm of the groove centre",
+            )?;
+        }
+        let cfg = Self {
             path: path.to_path_buf(),
             name: raw.name,
             description: raw.description,
@@ -370,7 +469,167 @@ impl VehicleConfig {
             anti_roll_bar_rear_n_m: nonneg("anti_roll_bar_rear_n_m", raw.anti_roll_bar_rear_n_m)?,
             corners,
             urdf,
-        })
+        };
+        cfg.check_structure()?;
+        Ok(cfg)
+    }
+
+    /// Structural checks of the vehicle against its URDF: the chassis carries mass and is
+    /// the root (free vehicle) or hangs on a prismatic guide from a massless root (quarter
+    /// car); every suspension joint hangs from the chassis, every steering and wheel joint
+    /// from its corner's carrier chain; no joint serves two corners; a free vehicle with
+    /// front and rear or left and right corners has a positive wheelbase and track.
+    fn check_structure(&self) -> Result<(), VehicleError> {
+        let bad = |element: &str, value: String, reason: &str| {
+            VehicleError::Input(InputError::BadElement {
+                path: self.path.clone(),
+                element: element.to_string(),
+                value,
+                reason: reason.to_string(),
+            })
+        };
+        let urdf = &self.urdf;
+        let joint = |name: &str| urdf.joints.iter().find(|j| j.name == name);
+        // Links rigidly attached to `link` (itself and its fixed-joint descendants).
+        let rigid_with = |link: &str| -> Vec<String> {
+            let mut out = vec![link.to_string()];
+            let mut i = 0;
+            while i < out.len() {
+                let parent = out[i].clone();
+                out.extend(
+                    urdf.joints
+                        .iter()
+                        .filter(|j| j.parent == parent && j.kind == UrdfJointKind::Fixed)
+                        .map(|j| j.child.clone()),
+                );
+                i += 1;
+            }
+            out
+        };
+        let chassis_body = rigid_with(&self.chassis_link);
+        let chassis_mass: f64 = chassis_body.iter().map(|l| urdf.links[l].mass_kg).sum();
+        if chassis_mass < 1.0 {
+            return Err(bad(
+                "chassis_link",
+                format!("\"{}\" ({chassis_mass} kg)", self.chassis_link),
+                "the chassis (with the links fixed to it) must carry mass: at least 1 kg",
+            ));
+        }
+        if self.chassis_link != urdf.root {
+            let guide = urdf.joints.iter().find(|j| j.child == self.chassis_link);
+            let ok = guide.is_some_and(|g| {
+                g.kind == UrdfJointKind::Prismatic
+                    && g.parent == urdf.root
+                    && urdf.links[&urdf.root].mass_kg == 0.0
+            });
+            if !ok {
+                let how = guide.map_or("no joint".to_string(), |g| {
+                    format!("{:?} joint `{}` from `{}`", g.kind, g.name, g.parent)
+                });
+                return Err(bad(
+                    "chassis_link",
+                    format!("\"{}\" (attached by {how})", self.chassis_link),
+                    &format!(
+                        "a free vehicle's chassis must be the URDF root (here `{}`); a guided one (quarter car) must hang on a prismatic joint from a massless root",
+                        urdf.root
+                    ),
+                ));
+            }
+        }
+        let mut used: Vec<(&str, &str)> = Vec::new();
+        for c in &self.corners {
+            let id = c.id.as_str();
+            for name in [
+                Some(c.suspension_joint.as_str()),
+                c.steering_joint.as_deref(),
+                c.wheel_joint.as_deref(),
+            ]
+            .into_iter()
+            .flatten()
+            {
+                if let Some((other, _)) = used.iter().find(|(_, n)| *n == name) {
+                    return Err(bad(
+                        &format!("corners.{id}"),
+                        format!("joint \"{name}\""),
+                        &format!("is already used by corner {other}: each joint serves one corner"),
+                    ));
+                }
+                used.push((id, name));
+            }
+            let s = joint(&c.suspension_joint).expect("validated");
+            if !chassis_body.contains(&s.parent) {
+                return Err(bad(
+                    &format!("corners.{id}.suspension_joint"),
+                    format!("\"{}\" (parent `{}`)", s.name, s.parent),
+                    &format!(
+                        "must hang from the chassis `{}` (or a link fixed to it)",
+                        self.chassis_link
+                    ),
+                ));
+            }
+            let carrier = rigid_with(&s.child);
+            let mut chain = carrier.clone();
+            if let Some(st) = &c.steering_joint {
+                let j = joint(st).expect("validated");
+                if !carrier.contains(&j.parent) {
+                    return Err(bad(
+                        &format!("corners.{id}.steering_joint"),
+                        format!("\"{st}\" (parent `{}`)", j.parent),
+                        &format!("must hang from the corner's carrier `{}`", s.child),
+                    ));
+                }
+                chain.extend(rigid_with(&j.child));
+            }
+            if let Some(w) = &c.wheel_joint {
+                let j = joint(w).expect("validated");
+                if !chain.contains(&j.parent) {
+                    return Err(bad(
+                        &format!("corners.{id}.wheel_joint"),
+                        format!("\"{w}\" (parent `{}`)", j.parent),
+                        "must hang from the corner's carrier or its steering knuckle",
+                    ));
+                }
+            }
+        }
+        if !self.is_guided() {
+            let zero = urdf.zero_poses(Pose::identity());
+            let at = |c: &CornerConfig| zero[self.carrier_link(c)].translation;
+            let mean = |f: &dyn Fn(&CornerConfig) -> bool, g: &dyn Fn(DVec3) -> f64| {
+                let v: Vec<f64> = self
+                    .corners
+                    .iter()
+                    .filter(|c| f(c))
+                    .map(|c| g(at(c)))
+                    .collect();
+                (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+            };
+            if let (Some(xf), Some(xr)) = (
+                mean(&|c| c.id.is_front(), &|p| p.x),
+                mean(&|c| !c.id.is_front(), &|p| p.x),
+            ) && !(0.5..=10.0).contains(&(xf - xr))
+            {
+                return Err(bad(
+                    "corners",
+                    format!(
+                        "wheelbase {:.3} m (front axle x {xf:.3}, rear {xr:.3})",
+                        xf - xr
+                    ),
+                    "the front wheels must be 0.5 to 10 m ahead (+x) of the rear wheels",
+                ));
+            }
+            let left = |c: &CornerConfig| matches!(c.id, CornerId::Fl | CornerId::Rl);
+            if let (Some(yl), Some(yr)) =
+                (mean(&|c| left(c), &|p| p.y), mean(&|c| !left(c), &|p| p.y))
+                && !(0.5..=3.0).contains(&(yl - yr))
+            {
+                return Err(bad(
+                    "corners",
+                    format!("track {:.3} m (left y {yl:.3}, right {yr:.3})", yl - yr),
+                    "the left wheels must be 0.5 to 3 m to the left (+y, ISO 8855) of the right wheels",
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Total mass of all links, kg.

@@ -30,4 +30,47 @@ pub enum VehicleError {
         /// Time.
         time_s: f64,
     },
+    /// A physical quantity left its plausible range: the step diverged or a model was used
+    /// beyond its limits.
+    #[error(
+        "the run diverged at t = {time_s:.4} s: {location} {signal} = {value:.4e} is beyond its plausible limit {limit:.4e} ({cause})"
+    )]
+    Diverged {
+        /// Time since the start of the run, s.
+        time_s: f64,
+        /// Body or corner.
+        location: String,
+        /// The signal, with its unit.
+        signal: String,
+        /// Its value.
+        value: f64,
+        /// The limit it passed.
+        limit: f64,
+        /// The likely cause and what to change.
+        cause: String,
+    },
+    /// The time step cannot integrate a mode of the vehicle stably.
+    #[error(
+        "{corner}: dt_s = {dt_s} s is too large for the {mode} (natural frequency {omega_rad_s:.0} rad/s, damping rate c/m = {damping_rate_1_s:.0} 1/s): the explicit force integration needs (ω·dt)² + 2·(c/m)·dt ≤ {margin} and gets {value:.3}; set dt_s ≤ {max_dt_s:.2e} s, or check {keys}"
+    )]
+    StepTooLarge {
+        /// Corner.
+        corner: String,
+        /// The mode.
+        mode: String,
+        /// Undamped natural frequency, rad/s.
+        omega_rad_s: f64,
+        /// Damping coefficient over mass, 1/s.
+        damping_rate_1_s: f64,
+        /// The step, s.
+        dt_s: f64,
+        /// (ω·dt)² + 2·(c/m)·dt.
+        value: f64,
+        /// Its allowed maximum.
+        margin: f64,
+        /// Largest step that meets it, s.
+        max_dt_s: f64,
+        /// The input keys that set the mode.
+        keys: String,
+    },
 }

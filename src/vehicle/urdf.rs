@@ -170,9 +170,39 @@ impl UrdfModel {
                 reason: reason.to_string(),
             })
         };
+        let finite_origin = |element: String, o: &urdf_rs::Pose| {
+            let v = [o.xyz.0, o.rpy.0].concat();
+            if v.iter().all(|x| x.is_finite() && x.abs() <= 100.0) {
+                Ok(())
+            } else {
+                Err(bad(
+                    element,
+                    format!("xyz {:?} rpy {:?}", o.xyz.0, o.rpy.0),
+                    "must be finite, within 100 m (and rad) of its parent frame",
+                ))
+            }
+        };
         let mut links = HashMap::new();
         for l in &robot.links {
+            if links.contains_key(&l.name) {
+                return Err(bad(
+                    format!("link `{}`", l.name),
+                    l.name.clone(),
+                    "a link name may appear only once",
+                ));
+            }
+            finite_origin(
+                format!("link `{}` inertial/origin", l.name),
+                &l.inertial.origin,
+            )?;
             let m = l.inertial.mass.value;
+            if m > 1e5 {
+                return Err(bad(
+                    format!("link `{}` inertial/mass", l.name),
+                    m.to_string(),
+                    "above 1e5 kg: no road-vehicle part (check the unit: kilograms)",
+                ));
+            }
             if !(m.is_finite() && m >= 0.0) {
                 return Err(bad(
                     format!("link `{}` inertial/mass", l.name),
@@ -181,6 +211,14 @@ impl UrdfModel {
                 ));
             }
             let i = &l.inertial.inertia;
+            let all = [i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz];
+            if !all.iter().all(|v| v.is_finite() && v.abs() <= 1e6) {
+                return Err(bad(
+                    format!("link `{}` inertial/inertia", l.name),
+                    format!("{all:?}"),
+                    "every component must be finite and at most 1e6 kg·m²",
+                ));
+            }
             let tensor = DMat3::from_cols_array(&[
                 i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
             ]);
@@ -199,6 +237,16 @@ impl UrdfModel {
                         format!("link `{}` inertial/inertia", l.name),
                         format!("{} {} {}", i.ixx, i.iyy, i.izz),
                         "violates the triangle inequality of a rigid body",
+                    ));
+                }
+                // Positive definite (Sylvester's criterion): the off-diagonal products may not
+                // outweigh the moments.
+                let m2 = i.ixx * i.iyy - i.ixy * i.ixy;
+                if !(m2 > 0.0 && tensor.determinant() > 0.0) {
+                    return Err(bad(
+                        format!("link `{}` inertial/inertia", l.name),
+                        format!("{all:?}"),
+                        "the inertia tensor is not positive definite (products of inertia too large for the moments)",
                     ));
                 }
             }
@@ -242,6 +290,21 @@ impl UrdfModel {
         let mut joints = Vec::new();
         let mut children = HashMap::new();
         for j in &robot.joints {
+            if joints.iter().any(|o: &UrdfJoint| o.name == j.name) {
+                return Err(bad(
+                    format!("joint `{}`", j.name),
+                    j.name.clone(),
+                    "a joint name may appear only once",
+                ));
+            }
+            if j.parent.link == j.child.link {
+                return Err(bad(
+                    format!("joint `{}`", j.name),
+                    format!("parent = child = `{}`", j.child.link),
+                    "a joint must connect two different links",
+                ));
+            }
+            finite_origin(format!("joint `{}` origin", j.name), &j.origin)?;
             let kind = match &j.joint_type {
                 urdf_rs::JointType::Fixed => UrdfJointKind::Fixed,
                 urdf_rs::JointType::Revolute => UrdfJointKind::Revolute,
@@ -347,6 +410,22 @@ impl UrdfModel {
                 ordered.push(j.clone());
                 frontier.push(j.child.clone());
             }
+        }
+        if ordered.len() != joints.len() {
+            // Links whose chain of parents never reaches the root: a cycle.
+            let mut lost: Vec<String> = joints
+                .iter()
+                .filter(|j| !ordered.iter().any(|o| o.name == j.name))
+                .map(|j| format!("`{}` ({} -> {})", j.name, j.parent, j.child))
+                .collect();
+            lost.sort();
+            return Err(bad(
+                "robot".into(),
+                lost.join(", "),
+                &format!(
+                    "these joints form a cycle not connected to the root link `{root}`: every link must hang from the root through one chain of joints"
+                ),
+            ));
         }
         Ok(Self {
             path: path.to_path_buf(),

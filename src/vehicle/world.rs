@@ -186,6 +186,8 @@ pub struct VehicleWorld {
     /// Simulated time, s.
     pub time_s: f64,
     body_names: Vec<(RigidBodyHandle, String)>,
+    /// Every rapier joint by URDF name, in name order (for the constraint check).
+    joint_list: Vec<(String, ImpulseJointHandle)>,
 }
 
 /// Rapier solver iterations used for the vehicle (joint accuracy against cost; see the
@@ -308,6 +310,9 @@ impl VehicleWorld {
             .iter()
             .map(|n| (model.bodies[n], n.clone()))
             .collect();
+        let mut joint_list: Vec<(String, ImpulseJointHandle)> =
+            model.joints.iter().map(|(n, h)| (n.clone(), *h)).collect();
+        joint_list.sort_by(|a, b| a.0.cmp(&b.0));
         Self {
             world,
             config,
@@ -317,6 +322,7 @@ impl VehicleWorld {
             extras,
             time_s: 0.0,
             body_names,
+            joint_list,
         }
     }
 
@@ -583,6 +589,63 @@ impl VehicleWorld {
             }
         }
         Ok(out)
+    }
+
+    /// The largest joint constraint violation: distance between the two bodies' joint
+    /// frames along the joint's locked linear directions, with the joint's name, m.
+    pub fn max_joint_error_m(&self) -> (&str, f64) {
+        let mut worst = ("", 0.0f64);
+        for (name, h) in &self.joint_list {
+            let Some(j) = self.world.impulse_joints.get(*h) else {
+                continue;
+            };
+            let b1 = &self.world.bodies[j.body1()];
+            let b2 = &self.world.bodies[j.body2()];
+            let f1 = *b1.position() * j.data.local_frame1;
+            let f2 = *b2.position() * j.data.local_frame2;
+            let d = f1.rotation.inverse() * (f2.translation - f1.translation);
+            let locked = j.data.locked_axes;
+            let mut e2 = 0.0;
+            for (axis, c) in [
+                (JointAxesMask::LIN_X, d.x),
+                (JointAxesMask::LIN_Y, d.y),
+                (JointAxesMask::LIN_Z, d.z),
+            ] {
+                if locked.contains(axis) {
+                    e2 += c * c;
+                }
+            }
+            let e = e2.sqrt();
+            if e > worst.1 {
+                worst = (name.as_str(), e);
+            }
+        }
+        worst
+    }
+
+    /// Kinetic energy of the vehicle's bodies relative to the chassis' rigid motion (each
+    /// body's translation against the chassis velocity at its centre of mass, plus every
+    /// body's rotational energy), J. Steady driving keeps it near zero; wheel hop and body
+    /// shake raise it; a diverging step makes it grow without bound.
+    pub fn relative_kinetic_energy_j(&self) -> f64 {
+        let c = &self.world.bodies[self.chassis];
+        let mut e = 0.0;
+        for (h, _) in &self.body_names {
+            let b = &self.world.bodies[*h];
+            if !b.is_dynamic() {
+                continue;
+            }
+            let m = b.mass();
+            let v = b.linvel();
+            let rotational = b.kinetic_energy() - 0.5 * m * v.length_squared();
+            let rel = if *h == self.chassis {
+                0.0
+            } else {
+                0.5 * m * (v - c.velocity_at_point(b.center_of_mass())).length_squared()
+            };
+            e += rel + rotational.max(0.0);
+        }
+        e
     }
 
     /// Chassis attitude (roll, pitch, yaw), rad (ZYX Euler angles, ISO 8855).
