@@ -18,6 +18,7 @@ pub mod cli;
 pub mod damper;
 pub mod driver;
 pub mod input;
+pub mod kinematics;
 pub mod metrics;
 pub mod output;
 pub mod plot;

@@ -3,6 +3,7 @@
 
 mod compare;
 mod dyno;
+mod kc;
 mod metrics;
 mod shim;
 mod sim;
@@ -37,6 +38,8 @@ enum Command {
     Vehicle(sim::VehicleCommand),
     /// Shaker rig: frequency response of a quarter car or a full car on posts.
     Rig(sim::RigArgs),
+    /// Kinematics report of the suspension hardpoints (camber, toe, roll centre, anti-dive).
+    Kc(kc::KcArgs),
     /// Run one scenario with several dampers in parallel and compare them.
     Compare(compare::CompareArgs),
     /// Metrics of measured data.
@@ -67,6 +70,7 @@ fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::Road(a) => sim::road_cmd(&a),
         Command::Vehicle(c) => sim::vehicle_cmd(&c),
         Command::Rig(a) => sim::rig_cmd(&a),
+        Command::Kc(a) => kc::run_cmd(&a),
         Command::Compare(a) => compare::run_cmd(&a),
         Command::Metrics(c) => metrics::run(&c),
     }

@@ -490,40 +490,44 @@ impl RunResult {
     }
 }
 
-/// Static tipping angle of a free vehicle, rad: atan(track / (2 · CoM height)) at design,
-/// from the wheel centres' spread and the mass-weighted height of all links above the
-/// contact patches. `None` for a guided model or one without left and right wheels.
-pub fn tipping_angle_rad(vehicle: &VehicleConfig) -> Option<f64> {
-    if vehicle.is_guided() || vehicle.corners.len() < 2 {
-        return None;
-    }
+/// Height of the vehicle's centre of mass above the ground at design, m: the mass-weighted
+/// height of all links above the mean contact-patch height (wheel centres less unloaded
+/// radii). `None` without links of mass.
+pub fn cg_height_m(vehicle: &VehicleConfig) -> Option<f64> {
     let zero = vehicle.urdf.zero_poses(Pose::identity());
-    let wheels: Vec<DVec3> = vehicle
-        .corners
-        .iter()
-        .map(|c| zero[vehicle.carrier_link(c)].translation)
-        .collect();
-    let ys: Vec<f64> = wheels.iter().map(|w| w.y).collect();
-    let track = ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-        - ys.iter().cloned().fold(f64::INFINITY, f64::min);
+    let n = vehicle.corners.len().max(1) as f64;
     let ground = vehicle
         .corners
         .iter()
-        .zip(&wheels)
-        .map(|(c, w)| w.z - c.tire.unloaded_radius_m)
+        .map(|c| zero[vehicle.carrier_link(c)].translation.z - c.tire.unloaded_radius_m)
         .sum::<f64>()
-        / wheels.len() as f64;
+        / n;
     let (mut m, mut mz) = (0.0, 0.0);
     for (name, link) in &vehicle.urdf.links {
         let p = zero[name] * link.com_m;
         m += link.mass_kg;
         mz += link.mass_kg * p.z;
     }
-    if track <= 0.0 || m <= 0.0 {
+    (m > 0.0).then(|| (mz / m - ground).max(1e-3))
+}
+
+/// Static tipping angle of a free vehicle, rad: atan(track / (2 · CoM height)) at design,
+/// from the wheel centres' spread and [`cg_height_m`]. `None` for a guided model or one
+/// without left and right wheels.
+pub fn tipping_angle_rad(vehicle: &VehicleConfig) -> Option<f64> {
+    if vehicle.is_guided() || vehicle.corners.len() < 2 {
         return None;
     }
-    let h = (mz / m - ground).max(1e-3);
-    Some((0.5 * track / h).atan())
+    let zero = vehicle.urdf.zero_poses(Pose::identity());
+    let ys: Vec<f64> = vehicle
+        .corners
+        .iter()
+        .map(|c| zero[vehicle.carrier_link(c)].translation.y)
+        .collect();
+    let track = ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        - ys.iter().cloned().fold(f64::INFINITY, f64::min);
+    let h = cg_height_m(vehicle)?;
+    (track > 0.0).then(|| (0.5 * track / h).atan())
 }
 
 /// Run `setup` to the end (or to a rollover), feeding `observers`; `progress` shows a bar.

@@ -80,6 +80,170 @@ struct RawVehicle {
     #[serde(default)]
     anti_roll_bar_rear_n_m: f64,
     corners: BTreeMap<String, RawCorner>,
+    #[serde(default)]
+    kinematics: RawKinematics,
+}
+
+/// Suspension hardpoints per axle (left side, mirrored for the right), Chrono template
+/// conventions: vehicle frame, ISO 8855, metres, the axle's points offset by `location_m`.
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawKinematics {
+    #[serde(default)]
+    front: Option<RawAxleKinematics>,
+    #[serde(default)]
+    rear: Option<RawAxleKinematics>,
+}
+
+#[derive(Deserialize, Clone)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum RawAxleKinematics {
+    Macpherson {
+        #[serde(default)]
+        location_m: [f64; 3],
+        lca_front: [f64; 3],
+        lca_rear: [f64; 3],
+        lca_outer: [f64; 3],
+        strut_top: [f64; 3],
+        strut_lower: [f64; 3],
+        tierod_inner: [f64; 3],
+        tierod_outer: [f64; 3],
+        wheel_center: [f64; 3],
+    },
+    DoubleWishbone {
+        #[serde(default)]
+        location_m: [f64; 3],
+        lca_front: [f64; 3],
+        lca_rear: [f64; 3],
+        lca_outer: [f64; 3],
+        uca_front: [f64; 3],
+        uca_rear: [f64; 3],
+        uca_outer: [f64; 3],
+        tierod_inner: [f64; 3],
+        tierod_outer: [f64; 3],
+        wheel_center: [f64; 3],
+        spring_chassis: [f64; 3],
+        spring_arm: [f64; 3],
+        damper_chassis: [f64; 3],
+        damper_arm: [f64; 3],
+    },
+}
+
+/// One axle's suspension geometry (left side; the right is its mirror image).
+#[derive(Debug, Clone, PartialEq)]
+pub enum SuspensionGeometry {
+    /// MacPherson strut.
+    MacPherson(crate::kinematics::MacPherson),
+    /// Double wishbone (spring and damper on the lower arm).
+    DoubleWishbone(crate::kinematics::DoubleWishbone),
+}
+
+impl SuspensionGeometry {
+    /// The linkage of the left or the right corner.
+    pub fn linkage(&self, left: bool) -> crate::kinematics::Linkage {
+        match self {
+            Self::MacPherson(m) => m.linkage(left),
+            Self::DoubleWishbone(d) => d.linkage(left),
+        }
+    }
+
+    /// Template name.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::MacPherson(_) => "macpherson",
+            Self::DoubleWishbone(_) => "double_wishbone",
+        }
+    }
+}
+
+fn axle_geometry(
+    path: &Path,
+    axle: &str,
+    raw: &RawAxleKinematics,
+) -> Result<SuspensionGeometry, VehicleError> {
+    use crate::kinematics::{DoubleWishbone, MacPherson, P3};
+    let at = |loc: &[f64; 3]| {
+        let loc = *loc;
+        move |p: &[f64; 3]| P3::new(p[0] + loc[0], p[1] + loc[1], p[2] + loc[2])
+    };
+    let g = match raw {
+        RawAxleKinematics::Macpherson {
+            location_m,
+            lca_front,
+            lca_rear,
+            lca_outer,
+            strut_top,
+            strut_lower,
+            tierod_inner,
+            tierod_outer,
+            wheel_center,
+        } => {
+            let p = at(location_m);
+            SuspensionGeometry::MacPherson(MacPherson {
+                lca_front: p(lca_front),
+                lca_rear: p(lca_rear),
+                lca_outer: p(lca_outer),
+                strut_top: p(strut_top),
+                strut_lower: p(strut_lower),
+                tierod_inner: p(tierod_inner),
+                tierod_outer: p(tierod_outer),
+                wheel_center: p(wheel_center),
+            })
+        }
+        RawAxleKinematics::DoubleWishbone {
+            location_m,
+            lca_front,
+            lca_rear,
+            lca_outer,
+            uca_front,
+            uca_rear,
+            uca_outer,
+            tierod_inner,
+            tierod_outer,
+            wheel_center,
+            spring_chassis,
+            spring_arm,
+            damper_chassis,
+            damper_arm,
+        } => {
+            let p = at(location_m);
+            SuspensionGeometry::DoubleWishbone(DoubleWishbone {
+                lca_front: p(lca_front),
+                lca_rear: p(lca_rear),
+                lca_outer: p(lca_outer),
+                uca_front: p(uca_front),
+                uca_rear: p(uca_rear),
+                uca_outer: p(uca_outer),
+                tierod_inner: p(tierod_inner),
+                tierod_outer: p(tierod_outer),
+                wheel_center: p(wheel_center),
+                spring: (p(spring_chassis), p(spring_arm)),
+                damper: (p(damper_chassis), p(damper_arm)),
+            })
+        }
+    };
+    // The left side's wheel centre must be on the left, and the linkage must move: solve
+    // it 10 mm either side of design.
+    let l = g.linkage(true);
+    let bad = |value: String, reason: &str| {
+        VehicleError::Input(InputError::BadElement {
+            path: path.to_path_buf(),
+            element: format!("kinematics.{axle}"),
+            value,
+            reason: reason.to_string(),
+        })
+    };
+    if l.wheel_center.y <= 0.0 {
+        return Err(bad(
+            format!("wheel_center y = {}", l.wheel_center.y),
+            "hardpoints are given for the left side (y > 0, ISO 8855) and mirrored for the right",
+        ));
+    }
+    for s in [-0.01, 0.01] {
+        l.solve(s, &crate::kinematics::CarrierPose::default())
+            .map_err(|e| bad(format!("{} hardpoints", g.kind()), &e.to_string()))?;
+    }
+    Ok(g)
 }
 
 fn half() -> f64 {
@@ -171,6 +335,10 @@ pub struct VehicleConfig {
     pub anti_roll_bar_front_n_m: f64,
     /// Rear anti-roll bar, N/m.
     pub anti_roll_bar_rear_n_m: f64,
+    /// Suspension hardpoints of the front axle, if given.
+    pub kinematics_front: Option<SuspensionGeometry>,
+    /// Suspension hardpoints of the rear axle, if given.
+    pub kinematics_rear: Option<SuspensionGeometry>,
     /// Corners in fl, fr, rl, rr order.
     pub corners: Vec<CornerConfig>,
 }
@@ -469,6 +637,18 @@ impl VehicleConfig {
             anti_roll_bar_rear_n_m: nonneg("anti_roll_bar_rear_n_m", raw.anti_roll_bar_rear_n_m)?,
             corners,
             urdf,
+            kinematics_front: raw
+                .kinematics
+                .front
+                .as_ref()
+                .map(|k| axle_geometry(path, "front", k))
+                .transpose()?,
+            kinematics_rear: raw
+                .kinematics
+                .rear
+                .as_ref()
+                .map(|k| axle_geometry(path, "rear", k))
+                .transpose()?,
         };
         cfg.check_structure()?;
         Ok(cfg)

@@ -7,7 +7,7 @@ mod config;
 pub mod urdf;
 mod world;
 
-pub use config::{CornerConfig, CornerId, VehicleConfig};
+pub use config::{CornerConfig, CornerId, SuspensionGeometry, VehicleConfig};
 pub use world::{CornerInputs, CornerOutput, Ground, StepOutput, VehicleWorld};
 
 /// Errors from loading or running a vehicle.
