@@ -410,9 +410,11 @@ fn memory_is_bounded_whatever_the_duration() {
     let setup = RunSetup::load(sc, None).unwrap();
     let r = run(&setup, &mut [], false).unwrap();
     assert!(r.record.samples().len() <= SampleRecord::DEFAULT_CAPACITY);
-    assert_eq!(r.record.seen(), 60_000);
+    // The metrics window starts 0.5 s in (metrics_start_s).
+    assert_eq!(r.record.seen(), 59_500);
     let m = run_metrics(&setup, &r);
     assert_eq!(m["steps"], 60_000);
+    assert_eq!(m["metrics_steps"], 59_500);
     assert!(m["comfort"]["aw_z_m_s2"].as_f64().unwrap() > 0.1);
 }
 

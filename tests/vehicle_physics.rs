@@ -270,3 +270,34 @@ fn same_seed_same_result() {
     );
     let _ = DamperSpec::Linear(0.0);
 }
+
+/// Regression (issue 8): runs set off with the wheels spinning at v/R0 — the unloaded
+/// radius — while the loaded tyre rolls on R0 − δ/3: a 2 % slip that braked every wheel
+/// with ~0.5 kN and gave 1.2 m/s² of chassis deceleration in the first 0.3 s, and a speed
+/// controller starting from zero torque. Now the wheels start at the settled effective
+/// rolling radius and the controller with the rolling-resistance torque.
+#[test]
+fn a_flat_straight_run_starts_without_a_force_pulse() {
+    let sc = Scenario::load(
+        &root().join("scenarios/comfort_iso_b_60kph.toml"),
+        &[
+            "road=../roads/flat.toml".into(),
+            "duration_s=1".into(),
+            "settle_s=1.0".into(),
+        ],
+    )
+    .unwrap();
+    let setup = RunSetup::load(sc, None).unwrap();
+    let mut r = vsasim::sim::Run::start(&setup).unwrap();
+    let (mut ax, mut fx) = (0.0f64, 0.0f64);
+    for _ in 0..500 {
+        let s = r.step(&setup).unwrap();
+        ax = ax.max(s.accel_body_m_s2[0].abs());
+        for c in &s.corners {
+            fx = fx.max(c.tire.fx_n.abs());
+        }
+    }
+    // Rolling resistance alone is 0.01 × Fz ≈ 40–60 N per wheel.
+    assert!(ax < 0.1, "start-up deceleration {ax} m/s²");
+    assert!(fx < 150.0, "start-up tyre force {fx} N");
+}

@@ -75,6 +75,14 @@ impl SpeedController {
         }
     }
 
+    /// Start with the integral holding `torque_nm` (the steady torque of the speed to
+    /// hold), so that the run does not begin with the controller winding up.
+    pub fn preload(&mut self, torque_nm: f64) {
+        if self.ki_nm_per_m > 0.0 {
+            self.integral_m = (torque_nm / self.ki_nm_per_m).clamp(-5.0, 5.0);
+        }
+    }
+
     /// Torque demand for `target` and `actual` speeds over a step `dt_s`.
     pub fn update(&mut self, target_m_s: f64, actual_m_s: f64, dt_s: f64) -> f64 {
         let e = target_m_s - actual_m_s;

@@ -321,10 +321,20 @@ impl Run {
         Ok(Self {
             program: s.steering.resolve(v.width_m),
             follower: FollowerState::default(),
-            controller: SpeedController::for_vehicle(
-                v.total_mass_kg(),
-                v.corners[0].tire.unloaded_radius_m,
-            ),
+            controller: {
+                // Feed-forward of the rolling resistance at the start speed.
+                let t = &v.corners[0].tire;
+                let mut c = SpeedController::for_vehicle(v.total_mass_kg(), t.unloaded_radius_m);
+                if v0 > 0.0 {
+                    c.preload(
+                        t.rolling_resistance_coefficient
+                            * v.total_mass_kg()
+                            * 9.81
+                            * t.unloaded_radius_m,
+                    );
+                }
+                c
+            },
             travel_m: 0.0,
             prev_vel,
             prev_seat_vel,
@@ -477,6 +487,8 @@ pub struct RunResult {
     pub record: SampleRecord,
     /// How the run ended.
     pub end: RunEnd,
+    /// Steps run (the metrics window may start later).
+    pub steps_run: usize,
     /// Wall time of the stepping loop, s.
     pub wall_time_s: f64,
     /// Run info.
@@ -486,7 +498,7 @@ pub struct RunResult {
 impl RunResult {
     /// Simulated time of the run (shorter than asked for after a rollover), s.
     pub fn metrics_duration_s(&self) -> f64 {
-        self.record.seen() as f64 * self.info.dt_s
+        self.steps_run as f64 * self.info.dt_s
     }
 }
 
@@ -567,15 +579,19 @@ pub fn run(
     let mut metrics = MetricsAccumulator::new(setup.scenario.dt_s, info.bypass_spans_m.clone());
     let mut record = SampleRecord::default();
     let mut end = RunEnd::Completed;
+    let mut steps_run = 0;
     let t0 = Instant::now();
     for i in 0..n {
+        steps_run += 1;
         let s = r.step(setup)?;
         guard.check(&s, &r.world)?;
         for o in observers.iter_mut() {
             o.observe_step(&s, &r.world)?;
         }
-        metrics.push(&s);
-        record.push(&s);
+        if s.time_s >= setup.scenario.metrics_start_s {
+            metrics.push(&s);
+            record.push(&s);
+        }
         if let Some(b) = &bar
             && i.is_multiple_of(500)
         {
@@ -603,6 +619,7 @@ pub fn run(
         metrics,
         record,
         end,
+        steps_run,
         wall_time_s: wall,
         info,
     })

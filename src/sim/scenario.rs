@@ -25,6 +25,8 @@ struct RawScenario {
     dt_s: f64,
     #[serde(default = "default_settle")]
     settle_s: f64,
+    #[serde(default)]
+    metrics_start_s: Option<f64>,
     #[serde(default = "default_csv_rate")]
     csv_rate_hz: f64,
     #[serde(default)]
@@ -40,6 +42,8 @@ fn default_dt() -> f64 {
 fn default_settle() -> f64 {
     2.0
 }
+/// Default start of the metrics window, s: the start-up transient is over by then.
+const DEFAULT_METRICS_START_S: f64 = 0.5;
 fn default_csv_rate() -> f64 {
     200.0
 }
@@ -116,6 +120,10 @@ pub struct Scenario {
     pub dt_s: f64,
     /// Settling time at standstill before the run, s.
     pub settle_s: f64,
+    /// Metrics start this long after the run sets off (the start-up transient of the
+    /// speed controller and the tyres is excluded), s (default 0.5, or a quarter of a run
+    /// shorter than 2 s).
+    pub metrics_start_s: f64,
     /// Rate of the CSV time series, Hz.
     pub csv_rate_hz: f64,
     /// Use the exact damper solve instead of the tabulated fast path.
@@ -496,6 +504,17 @@ impl Scenario {
             duration_s: duration,
             dt_s: dt,
             settle_s: raw.settle_s,
+            metrics_start_s: match raw.metrics_start_s {
+                Some(t) => range(
+                    "metrics_start_s",
+                    t,
+                    0.0,
+                    0.99 * duration,
+                    "the metrics window starts within the run",
+                )?,
+                // A short run keeps three quarters of itself.
+                None => DEFAULT_METRICS_START_S.min(0.25 * duration),
+            },
             csv_rate_hz: csv_rate,
             exact_damper: raw.exact_damper,
             speed: raw.speed,

@@ -143,6 +143,8 @@ struct Corner {
     damper_center_m: f64,
     cfg_index: usize,
     tire_state: TireState,
+    /// The tyre's effective rolling radius at the last step with load, m.
+    rolling_radius_m: f64,
 }
 
 impl Corner {
@@ -284,6 +286,7 @@ impl VehicleWorld {
                     damper_center_m: center,
                     cfg_index: i,
                     tire_state: TireState::default(),
+                    rolling_radius_m: c.tire.unloaded_radius_m,
                 }
             })
             .collect();
@@ -346,7 +349,8 @@ impl VehicleWorld {
         self.corners.iter().map(|c| c.damper.clone()).collect()
     }
 
-    /// Set every body's linear velocity to `v` along world x and the wheels rolling.
+    /// Set every body's linear velocity to `v` along world x and the wheels rolling without
+    /// slip at their effective rolling radius.
     pub fn set_forward_speed(&mut self, v_m_s: f64) {
         let handles: Vec<RigidBodyHandle> = self.world.bodies.iter().map(|(h, _)| h).collect();
         for h in handles {
@@ -356,10 +360,13 @@ impl VehicleWorld {
                 b.set_angvel(DVec3::ZERO, true);
             }
         }
+        // Rolling at the effective rolling radius of the settled tyre: no slip, so no
+        // start-up force pulse (at the unloaded radius the 2 % slip is about 1.7 kN).
         for c in &mut self.corners {
-            let r = self.config.corners[c.cfg_index].tire.unloaded_radius_m;
+            c.tire_state.u_m = 0.0;
+            c.tire_state.v_m = 0.0;
             if let Some(w) = &mut c.wheel {
-                w.spin_rad_s = v_m_s / r;
+                w.spin_rad_s = v_m_s / c.rolling_radius_m;
             }
         }
     }
@@ -425,7 +432,10 @@ impl VehicleWorld {
             let p2 = bodies[b2].translation();
             let q = (p2 - anchor).dot(axis);
             let w1 = bodies[b1].angvel();
-            let qd = (bodies[b2].linvel() - bodies[b1].velocity_at_point(anchor)).dot(axis)
+            // The relative velocity of the joint's two frames (body 2's at its origin, where
+            // the URDF puts the child frame): not `linvel()`, the centre-of-mass velocity.
+            let qd = (bodies[b2].velocity_at_point(p2) - bodies[b1].velocity_at_point(anchor))
+                .dot(axis)
                 + (p2 - anchor).dot(w1.cross(axis));
             let mr = cfg.motion_ratio;
             let x_d = c.damper_center_m + cfg.piston_offset_m - mr * q;
@@ -483,14 +493,22 @@ impl VehicleWorld {
                 .wheel
                 .as_ref()
                 .map_or(0.0, |w| w.spin_rad_s + w_c.dot(axle));
+            // Longitudinal slip from the wheel centre and the spin (which includes the
+            // carrier's rotation about the axle); lateral slip at the contact point, which the
+            // body's roll rate moves sideways by p·h.
+            let contact_pt = DVec3::new(center.x, center.y, h);
+            let v_contact = bodies[b2].velocity_at_point(contact_pt);
             let kin = ContactKinematics {
                 deflection_m: deflection,
                 vx_m_s: v_c.dot(e_x),
-                vy_m_s: v_c.dot(e_y),
+                vy_m_s: v_contact.dot(e_y),
                 spin_rad_s: spin_abs,
                 friction: mu,
             };
             let mut tf = tire::step(p, &mut c.tire_state, &kin, dt);
+            if tf.fz_n > 0.0 {
+                c.rolling_radius_m = tf.rolling_radius_m;
+            }
             let contact = DVec3::new(center.x, center.y, h);
             match &mut c.wheel {
                 Some(w) => {
