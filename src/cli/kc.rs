@@ -156,6 +156,19 @@ pub fn run_cmd(a: &KcArgs) -> anyhow::Result<()> {
                     "damper_motion_ratio": d.damper_motion_ratio,
                     "wheel_rate_n_m": k_spring * d.spring_motion_ratio.powi(2),
                     "wheel_center_m": [d.wheel_center_m.x, d.wheel_center_m.y, d.wheel_center_m.z],
+                    "instant_axis": d.instant_axis().map(|(p, u)| {
+                        let w = d.angular_rate_rad_per_m;
+                        let v = d.wheel_center_rate;
+                        json!({
+                            "point_m": [p.x, p.y, p.z],
+                            "direction": [u.x, u.y, u.z],
+                            "rotation_per_travel_rad_per_m": w.norm(),
+                            // Translation along the axis per radian: a revolute joint about
+                            // this axis reproduces the wheel's motion only when it is small.
+                            "pitch_m_per_rad": w.dot(&v) / w.norm_squared(),
+                            "pitch_fraction_of_wheel_velocity": w.dot(&v).abs() / (w.norm() * v.norm()),
+                        })
+                    }),
                 }),
             );
             design.push((id.as_str().to_string(), d));

@@ -226,8 +226,15 @@ impl Check<'_> {
         }
     }
     fn positive(&self, key: &str, v: f64) -> Result<f64, DamperError> {
-        if self.finite(key, v)? > 0.0 {
+        if self.finite(key, v)? >= 1e-6 {
             Ok(v)
+        } else if v > 0.0 {
+            // Gaps enter the laminar laws as h³: a denormal value underflows to zero.
+            Err(self.fail(
+                key,
+                v,
+                "is below 1e-6 of its unit: no damper part, gap or rate is that small",
+            ))
         } else {
             Err(self.fail(key, v, "must be greater than zero"))
         }
@@ -290,7 +297,14 @@ impl Check<'_> {
                 spring_rate_n_m: self.positive(&k("spring_rate_n_mm"), v.spring_rate_n_mm)? * 1e3,
                 preload_n: self.non_negative(&k("preload_n"), v.preload_n)?,
             },
-            seat_clearance_m: self.positive(&k("seat_clearance_mm"), v.seat_clearance_mm)? * 1e-3,
+            seat_clearance_m: crate::input::check_range(
+                self.path,
+                &k("seat_clearance_mm"),
+                self.positive(&k("seat_clearance_mm"), v.seat_clearance_mm)?,
+                1e-4,
+                0.5,
+                "seat leakage gap: surface flatness of a valve disc",
+            )? * 1e-3,
         })
     }
 }

@@ -194,6 +194,26 @@ pub struct CornerState {
     pub front_view_ic_m: (f64, f64),
     /// Side-view instant centre (x, z), m.
     pub side_view_ic_m: (f64, f64),
+    /// The carrier's angular velocity per unit travel, rad/m.
+    pub angular_rate_rad_per_m: P3,
+    /// The wheel centre's velocity per unit travel (z component 1).
+    pub wheel_center_rate: P3,
+}
+
+impl CornerState {
+    /// The instantaneous screw axis of the carrier's motion, (point, unit direction): the
+    /// point is the axis' nearest to the wheel centre. `None` without rotation.
+    pub fn instant_axis(&self) -> Option<(P3, P3)> {
+        let w = self.angular_rate_rad_per_m;
+        let n2 = w.norm_squared();
+        if n2 < 1e-18 {
+            return None;
+        }
+        Some((
+            self.wheel_center_m + w.cross(&self.wheel_center_rate) / n2,
+            w / n2.sqrt(),
+        ))
+    }
 }
 
 fn rot(v: &P3) -> Rotation3<f64> {
@@ -484,6 +504,8 @@ impl Linkage {
                 damper_motion_ratio: mr(&self.damper),
                 front_view_ic_m: front,
                 side_view_ic_m: side,
+                angular_rate_rad_per_m: w,
+                wheel_center_rate: v,
             },
             pose,
         ))

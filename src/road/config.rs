@@ -137,8 +137,15 @@ fn invalid(path: &Path, key: &str, value: impl std::fmt::Display, reason: &str) 
 }
 
 fn positive(path: &Path, key: &str, v: f64) -> Result<f64, RoadError> {
-    if v.is_finite() && v > 0.0 {
+    if v.is_finite() && v >= 1e-6 {
         Ok(v)
+    } else if v > 0.0 {
+        Err(invalid(
+            path,
+            key,
+            v,
+            "is below 1e-6 of its unit: no road feature is that small",
+        ))
     } else {
         Err(invalid(path, key, v, "must be a positive number"))
     }

@@ -339,6 +339,7 @@ pub struct VehicleConfig {
     pub kinematics_front: Option<SuspensionGeometry>,
     /// Suspension hardpoints of the rear axle, if given.
     pub kinematics_rear: Option<SuspensionGeometry>,
+
     /// Corners in fl, fr, rl, rr order.
     pub corners: Vec<CornerConfig>,
 }
