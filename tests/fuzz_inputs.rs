@@ -7,16 +7,17 @@
 //! error that names the file (or a divergence, with its time and signal) or finite,
 //! plausible output.
 //!
-//! Cases per file kind: `VSASIM_FUZZ_CASES` (default 48; CI runs the default). Each test
-//! prints how many cases ran and how they ended. A failure shows the mutation (proptest
-//! shrinks it) and the file it was applied to.
+//! Cases per file kind: `VSASIM_FUZZ_CASES` (default 48). The seed is fixed (CI is
+//! reproducible); `VSASIM_FUZZ_SEED=N` draws other cases, `VSASIM_FUZZ_SEED=random` new
+//! ones each run. Each test prints how many cases ran and how they ended. A failure shows
+//! the mutation (proptest shrinks it) and the file it was applied to.
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Duration;
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestCaseError, TestRunner};
+use proptest::test_runner::{Config, RngSeed, TestCaseError, TestRunner};
 
 use vsasim::damper::{DamperSpec, load_damper};
 use vsasim::road::load_road;
@@ -270,6 +271,15 @@ fn clear(msg: &str, tree: &Path) -> bool {
             || msg.contains("non-finite state of"))
 }
 
+/// The runner's seed (see the module docs).
+fn seed() -> RngSeed {
+    match std::env::var("VSASIM_FUZZ_SEED").ok().as_deref() {
+        Some("random") => RngSeed::Random,
+        Some(s) => RngSeed::Fixed(s.parse().unwrap_or(2026)),
+        None => RngSeed::Fixed(2026),
+    }
+}
+
 /// Fuzz the file `rel` of a fresh tree: every case mutates it, runs `action` on the tree
 /// (`Err` = the program's error text), and checks the property.
 fn fuzz(rel: &'static str, action: fn(&Path) -> Result<Option<serde_json::Value>, String>) {
@@ -288,6 +298,7 @@ fn fuzz(rel: &'static str, action: fn(&Path) -> Result<Option<serde_json::Value>
     let mut runner = TestRunner::new(Config {
         cases,
         failure_persistence: None,
+        rng_seed: seed(),
         ..Config::default()
     });
     let root = tree.dir.path().to_path_buf();
@@ -472,6 +483,7 @@ fn fuzz_set_overrides() {
     let mut runner = TestRunner::new(Config {
         cases: 256,
         failure_persistence: None,
+        rng_seed: seed(),
         ..Config::default()
     });
     let n = std::cell::Cell::new(0usize);
