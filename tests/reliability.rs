@@ -192,25 +192,25 @@ fn the_guard_stops_a_run_whose_state_is_implausible() {
     let s = r.step(&setup).unwrap();
     let guard = vsasim::sim::guard::Guard::new(&setup.vehicle);
     guard.check(&s, &r.world).unwrap();
-    let mut bad = s.clone();
-    bad.accel_body_m_s2[2] = 1e72;
-    let e = guard.check(&bad, &r.world).unwrap_err().to_string();
-    assert!(
-        e.contains("chassis acceleration") && e.contains("diverged"),
-        "{e}"
-    );
-    let mut bad = s.clone();
-    bad.corners[0].tire.fz_n = 3e6;
-    let e = guard.check(&bad, &r.world).unwrap_err().to_string();
-    assert!(e.contains("fl tyre Fz"), "{e}");
-    let mut bad = s.clone();
-    bad.corners[0].wheel_spin_rad_s = 1e15;
-    let e = guard.check(&bad, &r.world).unwrap_err().to_string();
-    assert!(e.contains("wheel circumferential speed"), "{e}");
-    let mut bad = s;
-    bad.corners[0].suspension_travel_m = 0.5;
-    let e = guard.check(&bad, &r.world).unwrap_err().to_string();
-    assert!(e.contains("suspension travel"), "{e}");
+    type Spoil = fn(&mut vsasim::sim::Sample);
+    let cases: [(Spoil, &str); 4] = [
+        (|b| b.accel_body_m_s2[2] = 1e72, "chassis acceleration"),
+        (|b| b.corners[0].tire.fz_n = 3e6, "fl tyre Fz"),
+        (
+            |b| b.corners[0].wheel_spin_rad_s = 1e15,
+            "wheel circumferential speed",
+        ),
+        (
+            |b| b.corners[0].suspension_travel_m = 0.5,
+            "suspension travel",
+        ),
+    ];
+    for (spoil, signal) in cases {
+        let mut bad = s.clone();
+        spoil(&mut bad);
+        let e = guard.check(&bad, &r.world).unwrap_err().to_string();
+        assert!(e.contains(signal) && e.contains("diverged"), "{e}");
+    }
 }
 
 #[test]
