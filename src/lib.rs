@@ -15,6 +15,7 @@
 
 pub mod bench;
 pub mod cli;
+pub mod contact;
 pub mod damper;
 pub mod driver;
 pub mod input;

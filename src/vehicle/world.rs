@@ -7,22 +7,20 @@
 //! the carrier. This keeps the rapier model to the joints that matter for ride and
 //! handling (the four prismatic suspension joints), which is what makes the step cheap.
 //!
-//! One step is a fixed list of stages:
-//! 1. steering: the road-wheel angle of each steered corner is set;
-//! 2. suspension: for each corner, the prismatic joint's travel and rate give the spring,
-//!    bump/rebound-stop and damper forces (damper through the motion ratio); they act
-//!    between chassis and wheel carrier as equal and opposite forces along the joint axis;
-//! 3. tyres and wheels: the road is queried under each wheel centre; radial deflection,
-//!    slips and the tyre forces follow; lateral and normal force act on the carrier at the
-//!    contact point, longitudinal force at the wheel centre (its moment about the axle
-//!    drives the spin); the spin integrates drive, brake (with stiction), bearing friction,
-//!    rolling resistance and tyre torque; the brake and bearing torques are reacted by the
-//!    carrier, the drive torque by the chassis;
-//! 4. joint dynamics: URDF `<dynamics>` damping and friction of the other moving joints;
-//! 5. rapier integrates one step (`PhysicsWorld::step`);
-//! 6. every body's state is checked for non-finite values;
-//! 7. forces and torques are cleared (`reset_forces` *and* `reset_torques`: the first
-//!    does not clear torques from `add_force_at_point`).
+//! One step is a fixed pipeline of named stages ([`VehicleWorld::step`] reads as this list):
+//! 1. `set_steering`: the road-wheel angle of each steered corner;
+//! 2. `suspension_forces`: per corner, the prismatic joint's travel and rate give the
+//!    spring, bump/rebound-stop and damper forces (damper through the motion ratio), equal
+//!    and opposite between chassis and carrier along the joint axis;
+//! 3. `anti_roll_bars`: forces from the left–right travel difference of each axle;
+//! 4. `tyre_contact`: the wheel centre and the ground under it (a pure function of the road
+//!    and the wheel position, [`crate::contact`]);
+//! 5. `tyre_and_wheel`: radial deflection, slips, the tyre forces on the carrier, the wheel
+//!    spin with drive, brake, bearing and tyre torques;
+//! 6. `joint_dynamics`: URDF `<dynamics>` damping and friction of the other moving joints;
+//! 7. `integrate`: rapier's step, the non-finite check, forces and torques cleared
+//!    (`reset_forces` *and* `reset_torques`: the first does not clear torques from
+//!    `add_force_at_point`).
 
 use std::sync::Arc;
 
@@ -32,6 +30,7 @@ use rapier3d_f64::prelude::*;
 use super::VehicleError;
 use super::config::{CornerId, VehicleConfig};
 use super::urdf::{BuiltModel, UrdfJointKind, build};
+use crate::contact::Contact;
 use crate::damper::{Damper, DamperState};
 use crate::road::Road;
 use crate::tire::{self, ContactKinematics, TireForces, TireState};
@@ -404,156 +403,97 @@ impl VehicleWorld {
             .collect()
     }
 
-    /// Advance one step. `inputs` in corner order.
+    /// Advance one step. `inputs` in corner order. The step is a fixed pipeline (see the
+    /// module docs): steering → suspension forces → anti-roll bars → tyre contact → tyre
+    /// forces and wheel spin → joint dynamics → integration and checks.
     pub fn step(
         &mut self,
         ground: Ground<'_>,
         inputs: &[CornerInputs],
     ) -> Result<StepOutput, VehicleError> {
         let dt = self.world.integration_parameters.dt;
-        let mut out = StepOutput {
-            time_s: self.time_s + dt,
-            corners: Vec::with_capacity(self.corners.len()),
-        };
-        let chassis = self.chassis;
-        let bodies = &mut self.world.bodies;
+        let input = |ci: usize| inputs.get(ci).copied().unwrap_or_default();
+        self.set_steering(inputs);
+        let mut corners = Vec::with_capacity(self.corners.len());
         let mut arb: [Option<ArbCorner>; 4] = [None; 4];
-        for (ci, c) in self.corners.iter_mut().enumerate() {
-            let cfg = &self.config.corners[c.cfg_index];
-            let inp = inputs.get(ci).copied().unwrap_or_default();
-            // 1. steering
-            if c.steer.is_some() {
-                c.steer_rad = inp.steer_rad;
-            }
-            let mut co = CornerOutput::default();
-            // 2. suspension
-            let (anchor, axis) = c.suspension.world(bodies);
-            let (b1, b2) = (c.suspension.body1, c.suspension.body2);
-            let p2 = bodies[b2].translation();
-            let q = (p2 - anchor).dot(axis);
-            let w1 = bodies[b1].angvel();
-            // The relative velocity of the joint's two frames (body 2's at its origin, where
-            // the URDF puts the child frame): not `linvel()`, the centre-of-mass velocity.
-            let qd = (bodies[b2].velocity_at_point(p2) - bodies[b1].velocity_at_point(anchor))
-                .dot(axis)
-                + (p2 - anchor).dot(w1.cross(axis));
-            let mr = cfg.motion_ratio;
-            let x_d = c.damper_center_m + cfg.piston_offset_m - mr * q;
-            let v_d = -mr * qd;
-            let ds = c.damper.evaluate(x_d, v_d);
-            let spring = cfg.spring_preload_n + cfg.spring_rate_n_m * mr * q;
-            let stop = if q > cfg.bump_stop_clearance_m {
-                cfg.stop_rate_n_m * (q - cfg.bump_stop_clearance_m)
-            } else if q < -cfg.rebound_stop_clearance_m {
-                cfg.stop_rate_n_m * (q + cfg.rebound_stop_clearance_m)
-            } else {
-                0.0
-            };
-            arb[c.id as usize] = Some((q, axis, p2, b1, b2));
-            let f_axis = mr * (ds.force_n - spring) - stop;
-            bodies[b2].add_force_at_point(axis * f_axis, p2, true);
-            bodies[b1].add_force_at_point(-axis * f_axis, p2, true);
-            co.suspension_travel_m = q;
-            co.suspension_velocity_m_s = qd;
-            co.damper_position_m = x_d;
-            co.damper_velocity_m_s = v_d;
-            co.damper = ds;
-            co.spring_force_n = spring;
-            co.stop_force_n = stop;
-            co.suspension_force_n = f_axis;
-            co.damper_power_w = (ds.force_n - ds.gas_force_n) * v_d;
-            // 3. tyre and wheel
-            let carrier = *bodies[b2].position();
-            let wf = c.wheel_frame();
-            let center = wf.map_or(p2, |f| carrier * f.translation);
-            let (h, n, mu) = match ground {
-                Ground::Road { road, travel_m } => {
-                    let (x, y) = (center.x + travel_m, center.y);
-                    let nn = road.normal(x, y);
-                    (
-                        road.height_m(x, y),
-                        DVec3::new(nn[0], nn[1], nn[2]),
-                        road.friction(x, y),
-                    )
-                }
-                Ground::Posts(z) => (z[ci], DVec3::Z, 1.0),
-            };
-            let p = &cfg.tire;
-            let height = (center.z - h) * n.z;
-            let deflection = p.unloaded_radius_m - height;
-            let v_c = bodies[b2].velocity_at_point(center);
-            let w_c = bodies[b2].angvel();
-            let axle = match (&c.wheel, wf) {
-                (Some(w), Some(f)) => carrier.rotation * (f.rotation * w.axle),
-                _ => DVec3::ZERO,
-            };
-            let e_x = axle.cross(n).normalize_or_zero();
-            let e_y = n.cross(e_x);
-            let spin_abs = c
-                .wheel
-                .as_ref()
-                .map_or(0.0, |w| w.spin_rad_s + w_c.dot(axle));
-            // Longitudinal slip from the wheel centre and the spin (which includes the
-            // carrier's rotation about the axle); lateral slip at the contact point, which the
-            // body's roll rate moves sideways by p·h.
-            let contact_pt = DVec3::new(center.x, center.y, h);
-            let v_contact = bodies[b2].velocity_at_point(contact_pt);
-            let kin = ContactKinematics {
-                deflection_m: deflection,
-                vx_m_s: v_c.dot(e_x),
-                vy_m_s: v_contact.dot(e_y),
-                spin_rad_s: spin_abs,
-                friction: mu,
-            };
-            let mut tf = tire::step(p, &mut c.tire_state, &kin, dt);
-            if tf.fz_n > 0.0 {
-                c.rolling_radius_m = tf.rolling_radius_m;
-            }
-            let contact = DVec3::new(center.x, center.y, h);
-            match &mut c.wheel {
-                Some(w) => {
-                    bodies[b2].add_force_at_point(e_y * tf.fy_n + n * tf.fz_n, contact, true);
-                    bodies[b2].add_force_at_point(e_x * tf.fx_n, center, true);
-                    let i_s = w.spin_inertia_kg_m2;
-                    let free = inp.drive_torque_nm + tf.rolling_moment_nm
-                        - w.bearing_damping * w.spin_rad_s
-                        - tf.fx_n * height;
-                    let resist = inp.brake_torque_nm + w.bearing_friction;
-                    let omega_free = w.spin_rad_s + dt * free / i_s;
-                    let cap = dt * resist / i_s;
-                    let (omega_new, t_resist) = if omega_free.abs() <= cap {
-                        (0.0, -omega_free * i_s / dt)
-                    } else {
-                        (
-                            omega_free - cap.copysign(omega_free),
-                            -resist.copysign(omega_free),
-                        )
-                    };
-                    w.spin_rad_s = omega_new;
-                    // Brake and bearing torques react on the carrier, drive on the chassis;
-                    // the spinning wheel's gyroscopic moment acts on the carrier.
-                    let gyro = -w_c.cross(axle * (i_s * w.spin_rad_s));
-                    bodies[b2].add_torque(
-                        axle * (-t_resist + w.bearing_damping * w.spin_rad_s) + gyro,
-                        true,
-                    );
-                    bodies[chassis].add_torque(-axle * inp.drive_torque_nm, true);
-                    co.wheel_spin_rad_s = w.spin_rad_s;
-                }
-                None => {
-                    tf.fx_n = 0.0;
-                    tf.fy_n = 0.0;
-                    tf.rolling_moment_nm = 0.0;
-                    bodies[b2].add_force_at_point(n * tf.fz_n, contact, true);
-                }
-            }
-            co.tire = tf;
-            co.road_height_m = h;
-            co.wheel_center_m = center.to_array();
-            out.corners.push(co);
+        for ci in 0..self.corners.len() {
+            let (co, a) = self.suspension_forces(ci);
+            arb[self.corners[ci].id as usize] = Some(a);
+            corners.push(co);
         }
-        // 2b. anti-roll bars: F = k (q_left − q_right) pushes the more compressed wheel down
-        // and the other up, reacted by the chassis.
+        self.anti_roll_bars(&arb);
+        for (ci, co) in corners.iter_mut().enumerate() {
+            let (center, contact) = self.tyre_contact(ci, ground);
+            self.tyre_and_wheel(ci, center, &contact, input(ci), dt, co);
+        }
+        self.joint_dynamics();
+        self.integrate()?;
+        Ok(StepOutput {
+            time_s: self.time_s,
+            corners,
+        })
+    }
+
+    /// Stage 1: the road-wheel angle of each steered corner.
+    fn set_steering(&mut self, inputs: &[CornerInputs]) {
+        for (ci, c) in self.corners.iter_mut().enumerate() {
+            if c.steer.is_some() {
+                c.steer_rad = inputs.get(ci).map_or(0.0, |i| i.steer_rad);
+            }
+        }
+    }
+
+    /// Stage 2: a corner's spring, stop and damper forces from the suspension joint's
+    /// travel and rate, applied between chassis and carrier along the joint axis; returns
+    /// the corner's output so far and what the anti-roll bar needs.
+    fn suspension_forces(&mut self, ci: usize) -> (CornerOutput, ArbCorner) {
+        let bodies = &mut self.world.bodies;
+        let c = &self.corners[ci];
+        let cfg = &self.config.corners[c.cfg_index];
+        let (anchor, axis) = c.suspension.world(bodies);
+        let (b1, b2) = (c.suspension.body1, c.suspension.body2);
+        let p2 = bodies[b2].translation();
+        let q = (p2 - anchor).dot(axis);
+        let w1 = bodies[b1].angvel();
+        // The relative velocity of the joint's two frames (body 2's at its origin, where
+        // the URDF puts the child frame): not `linvel()`, the centre-of-mass velocity.
+        let qd = (bodies[b2].velocity_at_point(p2) - bodies[b1].velocity_at_point(anchor))
+            .dot(axis)
+            + (p2 - anchor).dot(w1.cross(axis));
+        let mr = cfg.motion_ratio;
+        let x_d = c.damper_center_m + cfg.piston_offset_m - mr * q;
+        let v_d = -mr * qd;
+        let ds = c.damper.evaluate(x_d, v_d);
+        let spring = cfg.spring_preload_n + cfg.spring_rate_n_m * mr * q;
+        let stop = if q > cfg.bump_stop_clearance_m {
+            cfg.stop_rate_n_m * (q - cfg.bump_stop_clearance_m)
+        } else if q < -cfg.rebound_stop_clearance_m {
+            cfg.stop_rate_n_m * (q + cfg.rebound_stop_clearance_m)
+        } else {
+            0.0
+        };
+        let f_axis = mr * (ds.force_n - spring) - stop;
+        bodies[b2].add_force_at_point(axis * f_axis, p2, true);
+        bodies[b1].add_force_at_point(-axis * f_axis, p2, true);
+        let co = CornerOutput {
+            suspension_travel_m: q,
+            suspension_velocity_m_s: qd,
+            damper_position_m: x_d,
+            damper_velocity_m_s: v_d,
+            damper: ds,
+            spring_force_n: spring,
+            stop_force_n: stop,
+            suspension_force_n: f_axis,
+            damper_power_w: (ds.force_n - ds.gas_force_n) * v_d,
+            ..CornerOutput::default()
+        };
+        (co, (q, axis, p2, b1, b2))
+    }
+
+    /// Stage 3: anti-roll bars: F = k (q_left − q_right) pushes the more compressed wheel
+    /// down and the other up, reacted by the chassis.
+    fn anti_roll_bars(&mut self, arb: &[Option<ArbCorner>; 4]) {
+        let bodies = &mut self.world.bodies;
         for (l, r, k) in [
             (0, 1, self.config.anti_roll_bar_front_n_m),
             (2, 3, self.config.anti_roll_bar_rear_n_m),
@@ -566,7 +506,122 @@ impl VehicleWorld {
                 }
             }
         }
-        // 4. URDF joint dynamics of the other joints
+    }
+
+    /// Stage 4: the wheel centre (world) and the ground under it ([`crate::contact`]).
+    fn tyre_contact(&self, ci: usize, ground: Ground<'_>) -> (DVec3, Contact) {
+        let c = &self.corners[ci];
+        let b = &self.world.bodies[c.suspension.body2];
+        let center = c
+            .wheel_frame()
+            .map_or(b.translation(), |f| *b.position() * f.translation);
+        let contact = match ground {
+            Ground::Road { road, travel_m } => {
+                crate::contact::point_contact(road, center.x + travel_m, center.y)
+            }
+            Ground::Posts(z) => Contact::flat(z[ci]),
+        };
+        (center, contact)
+    }
+
+    /// Stage 5: tyre forces from the contact, applied to the carrier (lateral and normal at
+    /// the contact point, longitudinal at the wheel centre, whose moment about the axle
+    /// drives the spin); the wheel spin integrates drive, brake (with stiction), bearing
+    /// friction, rolling resistance and tyre torque; brake and bearing torques react on the
+    /// carrier, drive on the chassis; the spinning wheel's gyroscopic moment acts on the
+    /// carrier.
+    fn tyre_and_wheel(
+        &mut self,
+        ci: usize,
+        center: DVec3,
+        ground: &Contact,
+        inp: CornerInputs,
+        dt: f64,
+        co: &mut CornerOutput,
+    ) {
+        let chassis = self.chassis;
+        let bodies = &mut self.world.bodies;
+        let c = &mut self.corners[ci];
+        let cfg = &self.config.corners[c.cfg_index];
+        let b2 = c.suspension.body2;
+        let carrier = *bodies[b2].position();
+        let wf = c.wheel_frame();
+        let h = ground.height_m;
+        let n = DVec3::from_array(ground.normal);
+        let p = &cfg.tire;
+        let height = (center.z - h) * n.z;
+        let deflection = p.unloaded_radius_m - height;
+        let v_c = bodies[b2].velocity_at_point(center);
+        let w_c = bodies[b2].angvel();
+        let axle = match (&c.wheel, wf) {
+            (Some(w), Some(f)) => carrier.rotation * (f.rotation * w.axle),
+            _ => DVec3::ZERO,
+        };
+        let e_x = axle.cross(n).normalize_or_zero();
+        let e_y = n.cross(e_x);
+        let spin_abs = c
+            .wheel
+            .as_ref()
+            .map_or(0.0, |w| w.spin_rad_s + w_c.dot(axle));
+        // Longitudinal slip from the wheel centre and the spin (which includes the
+        // carrier's rotation about the axle); lateral slip at the contact point, which the
+        // body's roll rate moves sideways by p·h.
+        let contact = DVec3::new(center.x, center.y, h);
+        let v_contact = bodies[b2].velocity_at_point(contact);
+        let kin = ContactKinematics {
+            deflection_m: deflection,
+            vx_m_s: v_c.dot(e_x),
+            vy_m_s: v_contact.dot(e_y),
+            spin_rad_s: spin_abs,
+            friction: ground.friction,
+        };
+        let mut tf = tire::step(p, &mut c.tire_state, &kin, dt);
+        if tf.fz_n > 0.0 {
+            c.rolling_radius_m = tf.rolling_radius_m;
+        }
+        match &mut c.wheel {
+            Some(w) => {
+                bodies[b2].add_force_at_point(e_y * tf.fy_n + n * tf.fz_n, contact, true);
+                bodies[b2].add_force_at_point(e_x * tf.fx_n, center, true);
+                let i_s = w.spin_inertia_kg_m2;
+                let free = inp.drive_torque_nm + tf.rolling_moment_nm
+                    - w.bearing_damping * w.spin_rad_s
+                    - tf.fx_n * height;
+                let resist = inp.brake_torque_nm + w.bearing_friction;
+                let omega_free = w.spin_rad_s + dt * free / i_s;
+                let cap = dt * resist / i_s;
+                let (omega_new, t_resist) = if omega_free.abs() <= cap {
+                    (0.0, -omega_free * i_s / dt)
+                } else {
+                    (
+                        omega_free - cap.copysign(omega_free),
+                        -resist.copysign(omega_free),
+                    )
+                };
+                w.spin_rad_s = omega_new;
+                let gyro = -w_c.cross(axle * (i_s * w.spin_rad_s));
+                bodies[b2].add_torque(
+                    axle * (-t_resist + w.bearing_damping * w.spin_rad_s) + gyro,
+                    true,
+                );
+                bodies[chassis].add_torque(-axle * inp.drive_torque_nm, true);
+                co.wheel_spin_rad_s = w.spin_rad_s;
+            }
+            None => {
+                tf.fx_n = 0.0;
+                tf.fy_n = 0.0;
+                tf.rolling_moment_nm = 0.0;
+                bodies[b2].add_force_at_point(n * tf.fz_n, contact, true);
+            }
+        }
+        co.tire = tf;
+        co.road_height_m = h;
+        co.wheel_center_m = center.to_array();
+    }
+
+    /// Stage 6: URDF `<dynamics>` damping and friction of the other moving joints.
+    fn joint_dynamics(&mut self) {
+        let bodies = &mut self.world.bodies;
         for e in &self.extras {
             let (anchor, axis) = e.frame.world(bodies);
             let (b1, b2) = (e.frame.body1, e.frame.body2);
@@ -583,10 +638,14 @@ impl VehicleWorld {
                 bodies[b1].add_torque(-axis * t, true);
             }
         }
-        // 5. integrate
+    }
+
+    /// Stage 7: rapier integrates one step; every body's state and every wheel spin is
+    /// checked for non-finite values; forces and torques are cleared (`reset_forces` *and*
+    /// `reset_torques`: the first does not clear torques from `add_force_at_point`).
+    fn integrate(&mut self) -> Result<(), VehicleError> {
         self.world.step();
-        self.time_s += dt;
-        // 6. non-finite check, 7. clear forces and torques
+        self.time_s += self.world.integration_parameters.dt;
         for (h, name) in &self.body_names {
             let b = &mut self.world.bodies[*h];
             if !(b.translation().is_finite() && b.linvel().is_finite() && b.angvel().is_finite()) {
@@ -606,7 +665,7 @@ impl VehicleWorld {
                 });
             }
         }
-        Ok(out)
+        Ok(())
     }
 
     /// The largest joint constraint violation: distance between the two bodies' joint
