@@ -145,6 +145,22 @@ pub const MAX_INPUT_FILE_BYTES: u64 = 64 << 20;
 /// The size check of [`read_text`].
 fn check_size(path: &std::path::Path) -> Result<(), InputError> {
     if let Ok(m) = std::fs::metadata(path)
+        && !m.is_file()
+    {
+        return Err(InputError::BadElement {
+            path: path.to_path_buf(),
+            element: "file".into(),
+            value: if m.is_dir() {
+                "a directory"
+            } else {
+                "a device, pipe or socket"
+            }
+            .into(),
+            reason: "an input must be a regular file (its size is checked before it is read)"
+                .into(),
+        });
+    }
+    if let Ok(m) = std::fs::metadata(path)
         && m.len() > MAX_INPUT_FILE_BYTES
     {
         return Err(InputError::BadElement {

@@ -1,6 +1,6 @@
 //! Output files written atomically.
 //!
-//! Every file a command writes goes first to a hidden sibling `.partial.NAME` (the name's
+//! Every file a command writes goes first to a hidden sibling `.partial.PID.NAME` (the name's
 //! extension kept, so that writers choosing a format by extension still work) and is
 //! renamed into place only when it is complete: a reader never sees a half-written file
 //! under its final name, and an interrupted command leaves only `.partial.*` files, which
@@ -20,7 +20,9 @@ pub fn partial_path(dest: &Path) -> PathBuf {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    dest.with_file_name(format!("{PARTIAL_PREFIX}{name}"))
+    // The process id keeps two commands writing into one directory from finishing each
+    // other's files.
+    dest.with_file_name(format!("{PARTIAL_PREFIX}{}.{name}", std::process::id()))
 }
 
 /// A file being written under its temporary name; [`Staged::commit`] renames it into
@@ -177,7 +179,7 @@ mod tests {
         for f in [
             "metrics.json",
             "timeseries.csv",
-            ".partial.timeseries.csv",
+            ".partial.1.timeseries.csv",
             "notes.txt",
             "tire_load_fl.png",
         ] {

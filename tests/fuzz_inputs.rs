@@ -207,6 +207,8 @@ struct Tally {
 /// Every number in a metrics document is finite (null allowed), and the headline values
 /// are plausible.
 fn plausible(v: &serde_json::Value) -> Result<(), String> {
+    // serde_json writes a NaN as null: every null must be one of the metrics that are null
+    // with a reason (under its group's `null_reasons`) or an event that did not happen.
     fn walk(v: &serde_json::Value, at: &str) -> Result<(), String> {
         match v {
             serde_json::Value::Number(n) => match n.as_f64() {
@@ -215,6 +217,16 @@ fn plausible(v: &serde_json::Value) -> Result<(), String> {
             },
             serde_json::Value::Object(m) => {
                 for (k, x) in m {
+                    if x.is_null() {
+                        let explained = m
+                            .get("null_reasons")
+                            .and_then(|r| r.get(k))
+                            .is_some_and(|r| r.is_string());
+                        let no_event = k.starts_with("first_") && k.ends_with("lift_s");
+                        if !(explained || no_event) {
+                            return Err(format!("{at}/{k} is null without a reason (a NaN?)"));
+                        }
+                    }
                     walk(x, &format!("{at}/{k}"))?;
                 }
                 Ok(())
@@ -355,6 +367,7 @@ fn fuzz_scenario_files() {
         let sc = Scenario {
             duration_s: sc.duration_s.min(0.4),
             settle_s: sc.settle_s.min(0.3),
+            metrics_start_s: sc.metrics_start_s.min(0.1),
             ..sc
         };
         let setup = RunSetup::load(sc, None).map_err(|e| format!("{e:#}"))?;

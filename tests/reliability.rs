@@ -190,7 +190,7 @@ fn the_guard_stops_a_run_whose_state_is_implausible() {
     let setup = RunSetup::load(sc, None).unwrap();
     let mut r = vsasim::sim::Run::start(&setup).unwrap();
     let s = r.step(&setup).unwrap();
-    let guard = vsasim::sim::guard::Guard::new(&setup.vehicle);
+    let guard = vsasim::sim::guard::Guard::new(&setup.vehicle, setup.scenario.speed.max_m_s());
     guard.check(&s, &r.world).unwrap();
     type Spoil = fn(&mut vsasim::sim::Sample);
     let cases: [(Spoil, &str); 4] = [
@@ -341,7 +341,9 @@ fn an_interrupted_run_leaves_only_partial_files_and_the_next_run_clears_them() {
         .spawn()
         .unwrap();
     // Wait until the run is under way (its time series has started), then kill it.
-    let partial = out.path().join(".partial.timeseries.csv");
+    let partial = out
+        .path()
+        .join(format!(".partial.{}.timeseries.csv", child.id()));
     for _ in 0..200 {
         if std::fs::metadata(&partial).is_ok_and(|m| m.len() > 100_000) {
             break;

@@ -81,6 +81,12 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
     if a.dampers.is_empty() {
         anyhow::bail!("--dampers: name at least one damper");
     }
+    if a.dampers.len() > 16 {
+        anyhow::bail!(
+            "--dampers: {} dampers; a comparison runs each on its own thread, at most 16",
+            a.dampers.len()
+        );
+    }
     for (i, d) in a.dampers.iter().enumerate() {
         if d.trim().is_empty() {
             anyhow::bail!("--dampers: entry {} is empty", i + 1);

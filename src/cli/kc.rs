@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 use serde_json::{Map, Value, json};
 
-use super::{ensure_dir, write_csv};
+use super::write_csv;
 use crate::kinematics::{CornerState, roll_centre_height_m, side_view_angle_rad};
 use crate::vehicle::{CornerId, SuspensionGeometry, VehicleConfig};
 
@@ -73,7 +73,8 @@ pub fn run_cmd(a: &KcArgs) -> anyhow::Result<()> {
             path.display()
         );
     }
-    let out = ensure_dir(&a.out)?;
+    let out = crate::output::OutputDir::prepare(&a.out, &["kc.json"], &["kc_"])?;
+    let out = out.dir();
     let travel = a.travel_mm * 1e-3;
     let cg = crate::sim::cg_height_m(&cfg);
     let mut axles_json = Map::new();

@@ -125,7 +125,18 @@ pub fn run(c: &MetricsCommand) -> anyhow::Result<()> {
         WeightingArg::We => Weighting::We,
         WeightingArg::Wf => Weighting::Wf,
     };
-    let mut acc = ComfortAccumulator::new(w, 1.0 / dt);
+    // The weighting filters are band-limited at 100 Hz (Wk, Wd, We; the pre-warped
+    // bilinear transform needs the sample rate above twice that) or at 0.63 Hz (Wf).
+    let fs_hz = 1.0 / dt;
+    let min_hz = if w == Weighting::Wf { 5.0 } else { 210.0 };
+    if !(min_hz..=1e6).contains(&fs_hz) {
+        anyhow::bail!(
+            "{}: column `{}` samples at {fs_hz:.4e} Hz; the {w:?} weighting needs {min_hz} Hz to 1 MHz: resample first",
+            a.input.display(),
+            a.time_column
+        );
+    }
+    let mut acc = ComfortAccumulator::new(w, fs_hz);
     let mut prev = f64::NAN;
     for_each_sample(a, |row, t, x| {
         if row > 0 && ((t - prev) / dt - 1.0).abs() > 0.01 {
@@ -142,12 +153,6 @@ pub fn run(c: &MetricsCommand) -> anyhow::Result<()> {
     })?;
     let t = [t0, t_last];
     let fs = 1.0 / dt;
-    if w != Weighting::Wf && fs < 200.0 {
-        eprintln!(
-            "warning: {fs:.0} Hz sampling cannot represent the weighting up to its 100 Hz band limit; results are valid only for content well below {:.0} Hz",
-            fs / 4.0
-        );
-    }
     let m = acc.finish();
     if a.json {
         println!(

@@ -64,7 +64,7 @@ pub fn run(a: &ShimArgs) -> anyhow::Result<()> {
             a.inner_radius_mm
         );
     }
-    if !(a.poisson.is_finite() && (-1.0..0.5).contains(&a.poisson)) {
+    if !(a.poisson.is_finite() && a.poisson > -1.0 && a.poisson < 0.5) {
         anyhow::bail!(
             "--poisson {}: Poisson's ratio must lie in (-1, 0.5)",
             a.poisson

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 
-use super::{check_positive, ensure_dir, write_csv};
+use super::{check_positive, write_csv};
 use crate::damper::DamperSpec;
 use crate::output::OutputDir;
 use crate::road::{load_road, sample_tracks};
@@ -187,7 +187,8 @@ pub fn road_cmd(a: &RoadArgs) -> anyhow::Result<()> {
         );
     }
     let road = load_road(&a.road)?;
-    let out = ensure_dir(&a.out)?;
+    let out = OutputDir::prepare(&a.out, &["road.csv", "road.png"], &[])?;
+    let out = out.dir();
     let rows = sample_tracks(&road, a.length_m, a.track_width_m, a.step_m);
     let path = out.join("road.csv");
     write_csv(
@@ -311,6 +312,13 @@ pub fn rig_cmd(a: &RigArgs) -> anyhow::Result<()> {
         None => None,
     };
     let dampers = build_dampers(&cfg, spec.as_ref(), false)?;
+    // Checked writable (and cleared of an earlier rig's files) before the rig runs.
+    let out_dir = OutputDir::prepare(
+        &a.out,
+        &["rig.csv", "rig_body_accel.png", "rig_tire_load.png"],
+        &[],
+    )?;
+    let out_dir = out_dir.dir();
     let pts = rig(
         &cfg,
         dampers,
@@ -319,7 +327,7 @@ pub fn rig_cmd(a: &RigArgs) -> anyhow::Result<()> {
         a.amplitude_mm * 1e-3,
         rig_dt_s,
     )?;
-    let out = ensure_dir(&a.out)?;
+    let out = out_dir;
     let path = out.join("rig.csv");
     write_csv(
         &path,

@@ -430,6 +430,48 @@ pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperErro
             5.0,
             "valve shims",
         ),
+        (
+            "rebound_orifice.diameter_mm",
+            raw.rebound_orifice.diameter_mm,
+            0.05,
+            10.0,
+            "a piston or base-valve port",
+        ),
+        (
+            "intake_orifice.diameter_mm",
+            raw.intake_orifice.diameter_mm,
+            0.05,
+            10.0,
+            "a piston or base-valve port",
+        ),
+        (
+            "compression_orifice.diameter_mm",
+            raw.compression_orifice.diameter_mm,
+            0.05,
+            10.0,
+            "a piston or base-valve port",
+        ),
+        (
+            "suction_orifice.diameter_mm",
+            raw.suction_orifice.diameter_mm,
+            0.05,
+            10.0,
+            "a piston or base-valve port",
+        ),
+        (
+            "rebound_valve.notch_height_mm",
+            raw.rebound_valve.notch_height_mm,
+            0.001,
+            2.0,
+            "a bleed notch",
+        ),
+        (
+            "rebound_valve.notch_width_mm",
+            raw.rebound_valve.notch_width_mm,
+            0.01,
+            10.0,
+            "a bleed notch",
+        ),
     ] {
         crate::input::check_range(path, key, v, lo, hi, why)?;
     }
@@ -711,7 +753,7 @@ pub const DATA_DIR_ENV: &str = "VSASIM_DATA_DIR";
 /// Resolve a file shipped with vsasim (e.g. the `vsa` damper's parameters), never relative
 /// to the current directory (a user's copy there must not replace the built-in silently).
 /// In order: `$VSASIM_DATA_DIR/rel`; next to the executable or in one of its ancestors
-/// (`target/release/vsasim` finds the project, `PREFIX/bin/vsasim` finds
+/// (`target/release/vsasim` finds the project by its `Cargo.toml`, `PREFIX/bin/vsasim` finds
 /// `PREFIX/share/vsasim/rel`); the crate's source directory at build time. When none has
 /// the file, the last candidate is returned and reading it reports the missing file.
 pub fn shipped_path(rel: &str) -> PathBuf {
@@ -723,7 +765,11 @@ pub fn shipped_path(rel: &str) -> PathBuf {
         && let Ok(exe) = exe.canonicalize()
     {
         for dir in exe.ancestors().skip(1).take(4) {
-            candidates.push(dir.join(rel));
+            // A project checkout (its Cargo.toml beside the data), or an installation's
+            // share directory; never a directory that merely holds a file of that name.
+            if dir.join("Cargo.toml").is_file() {
+                candidates.push(dir.join(rel));
+            }
             candidates.push(dir.join("share/vsasim").join(rel));
         }
     }

@@ -47,6 +47,16 @@ impl SpeedProgram {
         }
     }
 
+    /// The highest speed of the program, m/s.
+    pub fn max_m_s(&self) -> f64 {
+        match *self {
+            Self::Hold { speed_kph } => speed_kph / 3.6,
+            Self::Ramp {
+                from_kph, to_kph, ..
+            } => from_kph.max(to_kph) / 3.6,
+        }
+    }
+
     /// Initial speed, m/s.
     pub fn initial_m_s(&self) -> f64 {
         self.target_m_s(f64::NEG_INFINITY.max(-1e9))

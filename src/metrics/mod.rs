@@ -58,7 +58,7 @@ impl ComfortAccumulator {
             sum2: 0.0,
             sum4: 0.0,
             peak: 0.0,
-            window: std::collections::VecDeque::with_capacity(window_len),
+            window: std::collections::VecDeque::with_capacity(window_len.min(1 << 16)),
             window_len,
             window_sum: 0.0,
             best_window_sum: 0.0,

@@ -405,6 +405,14 @@ fn surface(raw: RawSurface, path: &Path, depth: usize) -> Result<Surface, RoadEr
                     "sections nested too deep (a file includes itself?)",
                 ));
             }
+            if sections.len() > 256 {
+                return Err(invalid(
+                    path,
+                    "surface.sections",
+                    sections.len(),
+                    "at most 256 sections (each is generated in memory)",
+                ));
+            }
             if sections.is_empty() {
                 return Err(invalid(
                     path,

@@ -135,13 +135,14 @@ struct CornerLimits {
 #[derive(Debug, Clone)]
 pub struct Guard {
     force_limit_n: f64,
+    speed_limit_m_s: f64,
     energy_limit_j: f64,
     corners: Vec<CornerLimits>,
 }
 
 impl Guard {
-    /// Bounds for `vehicle`.
-    pub fn new(vehicle: &VehicleConfig) -> Self {
+    /// Bounds for `vehicle` driven at most at `max_speed_m_s` by its program.
+    pub fn new(vehicle: &VehicleConfig, max_speed_m_s: f64) -> Self {
         let mass = vehicle.total_mass_kg();
         let corners = vehicle
             .corners
@@ -169,6 +170,7 @@ impl Guard {
             .collect();
         Self {
             force_limit_n: MAX_FORCE_PER_WEIGHT * mass * 9.81,
+            speed_limit_m_s: 1.5 * max_speed_m_s.abs() + 30.0,
             energy_limit_j: MAX_RELATIVE_KINETIC_ENERGY_J_PER_KG * mass,
             corners,
         }
@@ -200,7 +202,9 @@ impl Guard {
         }
         let v = s.velocity_body_m_s;
         let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        let speed_limit = 1.5 * s.target_speed_m_s.abs() + 30.0;
+        // Against the program's highest speed, not the current target: a car braking on ice
+        // may run far above a target that has already dropped.
+        let speed_limit = self.speed_limit_m_s;
         if speed > speed_limit {
             return fail(
                 "chassis",

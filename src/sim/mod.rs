@@ -574,7 +574,7 @@ pub fn run(
     } else {
         None
     };
-    let guard = guard::Guard::new(&setup.vehicle);
+    let guard = guard::Guard::new(&setup.vehicle, setup.scenario.speed.max_m_s());
     let tipping = tipping_angle_rad(&setup.vehicle);
     let mut metrics = MetricsAccumulator::new(setup.scenario.dt_s, info.bypass_spans_m.clone());
     let mut record = SampleRecord::default();

@@ -196,6 +196,42 @@ pub fn run_metrics(setup: &RunSetup, r: &RunResult) -> Value {
     let a = &r.metrics;
     let dt = setup.scenario.dt_s;
     let simulated_s = a.steps as f64 * dt;
+    if a.steps == 0 {
+        // The run ended (a rollover) before its metrics window began.
+        let mut m = Map::new();
+        for (k, v) in [
+            ("scenario", json!(setup.scenario.name)),
+            ("damper", json!(setup.damper_name)),
+            ("vehicle", json!(setup.vehicle.name)),
+            ("road", json!(setup.road.name)),
+            ("duration_s", json!(r.metrics_duration_s())),
+            ("requested_duration_s", json!(setup.scenario.duration_s)),
+            ("dt_s", json!(dt)),
+            ("steps", json!(r.steps_run)),
+            ("metrics_steps", json!(0)),
+            ("wall_time_s", json!(r.wall_time_s)),
+        ] {
+            m.insert(k.into(), v);
+        }
+        let why = format!(
+            "the run ended at t = {:.3} s, before its metrics window began at {:.3} s (metrics_start_s)",
+            r.metrics_duration_s(),
+            setup.scenario.metrics_start_s
+        );
+        for g in [
+            "comfort",
+            "handling",
+            "road_holding",
+            "suspension",
+            "damper",
+        ] {
+            not_applicable(&mut m, g, why.clone());
+        }
+        if let RunEnd::Rollover { time_s, .. } = r.end {
+            m.insert("rollover_time_s".into(), json!(time_s));
+        }
+        return Value::Object(m);
+    }
     let deg = 180.0 / std::f64::consts::PI;
     let seat_c = comfort_json(&a.seat, &a.rot);
     let cg_c = comfort_json(&a.cg, &a.rot);
@@ -299,6 +335,15 @@ pub fn run_metrics(setup: &RunSetup, r: &RunResult) -> Value {
                 "step_steer",
                 format!("the vehicle rolled over at t = {time_s:.3} s: no steady state"),
             );
+        } else if start_s < setup.scenario.metrics_start_s + 0.1 {
+            not_applicable(
+                &mut handling,
+                "step_steer",
+                format!(
+                    "the steering step at t = {start_s:.2} s starts before (or within 0.1 s of) the metrics window at {:.2} s: set metrics_start_s below the step",
+                    setup.scenario.metrics_start_s
+                ),
+            );
         } else if t.last().copied().unwrap_or(0.0) < t0 + 2.0 {
             not_applicable(
                 &mut handling,
@@ -319,16 +364,22 @@ pub fn run_metrics(setup: &RunSetup, r: &RunResult) -> Value {
             let mut st = Map::new();
             st.insert("t0_s".into(), json!(t0));
             st.insert("record_interval_s".into(), json!(dt * stride_steps as f64));
-            st.insert("yaw_rate_response_time_s".into(), json!(yr.response_time_s));
-            st.insert(
-                "yaw_rate_peak_response_time_s".into(),
-                json!(yr.peak_response_time_s),
-            );
+            for (key, v) in [
+                ("yaw_rate_response_time_s", yr.response_time_s),
+                ("yaw_rate_peak_response_time_s", yr.peak_response_time_s),
+                ("lateral_accel_response_time_s", la.response_time_s),
+            ] {
+                if v.is_finite() {
+                    st.insert(key.into(), json!(v));
+                } else {
+                    not_applicable(
+                        &mut st,
+                        key,
+                        "the response never reached 90 % of its steady value (or its peak) after the step",
+                    );
+                }
+            }
             st.insert("yaw_rate_overshoot_pct".into(), json!(yr.overshoot_pct));
-            st.insert(
-                "lateral_accel_response_time_s".into(),
-                json!(la.response_time_s),
-            );
             st.insert("steady_yaw_rate_gain_1_s".into(), json!(yr.steady / sw));
             st.insert(
                 "steady_lateral_accel_gain_m_s2_per_deg".into(),

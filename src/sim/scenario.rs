@@ -155,6 +155,19 @@ pub enum SteeringSpec {
 }
 
 impl SteeringSpec {
+    /// When an open-loop manoeuvre starts, s.
+    pub fn start_s(&self) -> Option<f64> {
+        match self {
+            Self::Open(
+                SteeringProgram::Step { start_s, .. }
+                | SteeringProgram::Ramp { start_s, .. }
+                | SteeringProgram::Sine { start_s, .. }
+                | SteeringProgram::SineWithDwell { start_s, .. },
+            ) => Some(*start_s),
+            _ => None,
+        }
+    }
+
     /// The program for a vehicle of `width_m`.
     pub fn resolve(&self, width_m: f64) -> SteeringProgram {
         match self {
@@ -512,8 +525,11 @@ impl Scenario {
                     0.99 * duration,
                     "the metrics window starts within the run",
                 )?,
-                // A short run keeps three quarters of itself.
-                None => DEFAULT_METRICS_START_S.min(0.25 * duration),
+                // A short run keeps three quarters of itself; an early manoeuvre keeps
+                // the time before it.
+                None => DEFAULT_METRICS_START_S
+                    .min(0.25 * duration)
+                    .min(0.5 * steering.start_s().unwrap_or(f64::INFINITY)),
             },
             csv_rate_hz: csv_rate,
             exact_damper: raw.exact_damper,

@@ -289,7 +289,7 @@ pub struct RunTrace {
     offset_y: f32,
     block: Block,
     rows: usize,
-    worker: Option<(mpsc::Sender<Block>, JoinHandle<anyhow::Result<()>>)>,
+    worker: Option<(mpsc::SyncSender<Block>, JoinHandle<anyhow::Result<()>>)>,
     /// Blocks the sender thread has finished with, for reuse (no fresh pages per block).
     spent: Option<mpsc::Receiver<Block>>,
 }
@@ -536,7 +536,9 @@ impl Observer for RunTrace {
                 )?;
             }
         }
-        let (tx, rx) = mpsc::channel::<Block>();
+        // Bounded: if the recording falls behind, the run waits for it instead of holding
+        // every unsent block in memory.
+        let (tx, rx) = mpsc::sync_channel::<Block>(4);
         let (tx_spent, rx_spent) = mpsc::channel::<Block>();
         let streams = self.recorder.streams.clone();
         let l = layout.clone();

@@ -583,6 +583,13 @@ impl VehicleConfig {
                 "coil springs of road vehicles",
             )?;
             range(
+                &k("motion_ratio"),
+                c.motion_ratio,
+                0.2,
+                2.0,
+                "damper and spring travel per wheel travel of road-vehicle suspensions",
+            )?;
+            range(
                 &k("spring_preload_n"),
                 c.spring_preload_n,
                 0.0,
@@ -738,6 +745,29 @@ impl VehicleConfig {
                 used.push((id, name));
             }
             let s = joint(&c.suspension_joint).expect("validated");
+            let unsprung: f64 = {
+                // Everything below the suspension joint.
+                let mut links = vec![s.child.clone()];
+                let mut i = 0;
+                while i < links.len() {
+                    let parent = links[i].clone();
+                    links.extend(
+                        urdf.joints
+                            .iter()
+                            .filter(|j| j.parent == parent)
+                            .map(|j| j.child.clone()),
+                    );
+                    i += 1;
+                }
+                links.iter().map(|l| urdf.links[l].mass_kg).sum()
+            };
+            if unsprung < 1.0 {
+                return Err(bad(
+                    &format!("corners.{id}.suspension_joint"),
+                    format!("\"{}\" ({unsprung} kg below it)", s.name),
+                    "the wheel carrier, knuckle and wheel below a suspension joint must carry mass: at least 1 kg",
+                ));
+            }
             if !chassis_body.contains(&s.parent) {
                 return Err(bad(
                     &format!("corners.{id}.suspension_joint"),
