@@ -377,6 +377,36 @@ fn fuzz_scenario_files() {
 }
 
 #[test]
+fn fuzz_step_steer_scenarios() {
+    fuzz("scenarios/step_steer_80kph.toml", |root| {
+        let sc = Scenario::load(&root.join("scenarios/step_steer_80kph.toml"), &[])
+            .map_err(|e| format!("{e:#}"))?;
+        let sc = Scenario {
+            duration_s: sc.duration_s.min(1.5),
+            settle_s: sc.settle_s.min(0.3),
+            ..sc
+        };
+        let setup = RunSetup::load(sc, None).map_err(|e| format!("{e:#}"))?;
+        let r = run(&setup, &mut [], false).map_err(|e| format!("{e:#}"))?;
+        Ok(Some(run_metrics(&setup, &r)))
+    });
+}
+
+#[test]
+fn fuzz_obstacle_roads() {
+    fuzz("roads/pothole.toml", |root| {
+        let road = load_road(&root.join("roads/pothole.toml")).map_err(|e| format!("{e:#}"))?;
+        for i in 0..400 {
+            let h = vsasim::road::Road::height_m(&road, i as f64 * 0.11, 0.75);
+            if !h.is_finite() || h.abs() > 1.0 {
+                return Err(format!("road height {h}"));
+            }
+        }
+        Ok(None)
+    });
+}
+
+#[test]
 fn fuzz_road_files() {
     fuzz("roads/bump.toml", |root| {
         let road = load_road(&root.join("roads/bump.toml")).map_err(|e| format!("{e:#}"))?;

@@ -162,7 +162,8 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
                     if let Some(t) = trace.as_mut() {
                         obs.push(t);
                     }
-                    let r = run(setup, &mut obs, false)?;
+                    let r = run(setup, &mut obs, false)
+                        .with_context(|| format!("damper `{}`", setup.damper_name))?;
                     let metrics = run_metrics(setup, &r);
                     if let Some(t) = trace {
                         t.finish(&metrics)?;

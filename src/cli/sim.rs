@@ -312,6 +312,7 @@ pub fn rig_cmd(a: &RigArgs) -> anyhow::Result<()> {
         None => None,
     };
     let dampers = build_dampers(&cfg, spec.as_ref(), false)?;
+    crate::sim::guard::check_step_stability(&cfg, &dampers, rig_dt_s)?;
     // Checked writable (and cleared of an earlier rig's files) before the rig runs.
     let out_dir = OutputDir::prepare(
         &a.out,
