@@ -181,22 +181,39 @@ fn draw_bars(
         .x_label_area_size(90)
         .y_label_area_size(70)
         .build_cartesian_2d(0.0..n, 0.0..ymax.max(1e-9))?;
-    let cats = categories.to_vec();
     chart
         .configure_mesh()
         .disable_x_mesh()
-        .x_labels(categories.len())
-        .x_label_formatter(&move |x| {
-            let i = x.floor() as usize;
-            if (x - i as f64 - 0.5).abs() < 0.26 {
-                cats.get(i).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        })
+        .x_labels(0)
         .y_desc(y_label)
         .label_style(("sans-serif", 13))
         .draw()?;
+    // Category names under their groups, the unit (from " [") on a second line: the
+    // mesh's own labels sit at round tick positions, not at the groups' centres.
+    let style = TextStyle::from(("sans-serif", 12).into_font()).pos(
+        plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Top,
+        ),
+    );
+    for (i, name) in categories.iter().enumerate() {
+        let (px, py) = chart.backend_coord(&(i as f64 + 0.5, 0.0));
+        let (head, tail) = match name.find(" [") {
+            Some(k) => (&name[..k], &name[k + 1..]),
+            None => (name.as_str(), ""),
+        };
+        let mut lines = wrap(head, 16);
+        if !tail.is_empty() {
+            lines.push(tail.to_string());
+        }
+        for (line, text) in lines.iter().enumerate() {
+            root.draw(&Text::new(
+                text.clone(),
+                (px, py + 8 + 15 * line as i32),
+                style.clone(),
+            ))?;
+        }
+    }
     let k = series.len().max(1) as f64;
     let width = 0.8 / k;
     for (j, (label, vals)) in series.iter().enumerate() {
@@ -217,4 +234,19 @@ fn draw_bars(
     draw_legend(&mut chart)?;
     root.present()?;
     Ok(())
+}
+
+/// Words of `text` in lines of at most `width` characters (a longer word stands alone).
+fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for w in text.split_whitespace() {
+        match lines.last_mut() {
+            Some(l) if l.chars().count() + 1 + w.chars().count() <= width => {
+                l.push(' ');
+                l.push_str(w);
+            }
+            _ => lines.push(w.to_string()),
+        }
+    }
+    lines
 }
