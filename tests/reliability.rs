@@ -193,8 +193,13 @@ fn the_guard_stops_a_run_whose_state_is_implausible() {
     let guard = vsasim::sim::guard::Guard::new(&setup.vehicle, setup.scenario.speed.max_m_s());
     guard.check(&s, &r.world).unwrap();
     type Spoil = fn(&mut vsasim::sim::Sample);
-    let cases: [(Spoil, &str); 4] = [
+    let cases: [(Spoil, &str); 6] = [
         (|b| b.accel_body_m_s2[2] = 1e72, "chassis acceleration"),
+        (|b| b.velocity_body_m_s[0] = 1e3, "chassis speed"),
+        (
+            |b| b.corners[0].suspension_force_n = 1e8,
+            "fl suspension force",
+        ),
         (|b| b.corners[0].tire.fz_n = 3e6, "fl tyre Fz"),
         (
             |b| b.corners[0].wheel_spin_rad_s = 1e15,
@@ -614,4 +619,31 @@ fn built_in_dampers_do_not_depend_on_the_current_directory() {
         &["dyno", "fv", "vsa", "--mode", "hard", "--out", "o"],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn the_guard_sees_joint_separation_and_energy_growth_in_the_world() {
+    // The world itself spoiled: the carrier torn off its joint, then flung at 45 m/s
+    // (37 kg: 37 kJ against the bound of 50 J per kg of the 400 kg quarter car).
+    use rapier3d_f64::glamx::DVec3;
+    let sc = Scenario::load(
+        &root().join("scenarios/quarter_car_bump.toml"),
+        &["duration_s=0.05".into(), "settle_s=0.05".into()],
+    )
+    .unwrap();
+    let setup = RunSetup::load(sc, None).unwrap();
+    let mut r = vsasim::sim::Run::start(&setup).unwrap();
+    let s = r.step(&setup).unwrap();
+    let guard = vsasim::sim::guard::Guard::new(&setup.vehicle, setup.scenario.speed.max_m_s());
+    let (carrier, _) = r.world.link_body("fl_carrier").unwrap();
+    let b = &mut r.world.world.bodies[carrier];
+    let p = b.translation();
+    b.set_translation(p + DVec3::new(0.0, 0.1, 0.0), true);
+    let e = guard.check(&s, &r.world).unwrap_err().to_string();
+    assert!(e.contains("constraint violation"), "{e}");
+    let b = &mut r.world.world.bodies[carrier];
+    b.set_translation(p, true);
+    b.set_linvel(DVec3::new(0.0, 0.0, 45.0), true);
+    let e = guard.check(&s, &r.world).unwrap_err().to_string();
+    assert!(e.contains("kinetic energy relative to the chassis"), "{e}");
 }
