@@ -70,6 +70,7 @@ pub fn settle_statics(
     let dampers = build_dampers(cfg, damper, false)?;
     let road = RoadModel::flat();
     let dt = 0.001;
+    super::guard::check_step_stability(cfg, &dampers, dt)?;
     let mut w = VehicleWorld::new(
         cfg.clone(),
         dampers.clone(),
