@@ -178,10 +178,12 @@ fn set_rejects_trailing_content() {
     }
 }
 
-#[test]
-fn the_guard_stops_a_run_whose_state_is_implausible() {
-    // A healthy world and a sample that no physical run produces: each bound trips with
-    // its signal named.
+/// The quarter car after one step, its sample, and its guard.
+fn quarter_car_one_step() -> (
+    vsasim::sim::Run,
+    vsasim::sim::Sample,
+    vsasim::sim::guard::Guard,
+) {
     let sc = Scenario::load(
         &root().join("scenarios/quarter_car_bump.toml"),
         &["duration_s=0.05".into(), "settle_s=0.05".into()],
@@ -191,6 +193,14 @@ fn the_guard_stops_a_run_whose_state_is_implausible() {
     let mut r = vsasim::sim::Run::start(&setup).unwrap();
     let s = r.step(&setup).unwrap();
     let guard = vsasim::sim::guard::Guard::new(&setup.vehicle, setup.scenario.speed.max_m_s());
+    (r, s, guard)
+}
+
+#[test]
+fn the_guard_stops_a_run_whose_state_is_implausible() {
+    // A healthy world and a sample that no physical run produces: each bound trips with
+    // its signal named.
+    let (r, s, guard) = quarter_car_one_step();
     guard.check(&s, &r.world).unwrap();
     type Spoil = fn(&mut vsasim::sim::Sample);
     let cases: [(Spoil, &str); 6] = [
@@ -626,15 +636,7 @@ fn the_guard_sees_joint_separation_and_energy_growth_in_the_world() {
     // The world itself spoiled: the carrier torn off its joint, then flung at 45 m/s
     // (37 kg: 37 kJ against the bound of 50 J per kg of the 400 kg quarter car).
     use rapier3d_f64::glamx::DVec3;
-    let sc = Scenario::load(
-        &root().join("scenarios/quarter_car_bump.toml"),
-        &["duration_s=0.05".into(), "settle_s=0.05".into()],
-    )
-    .unwrap();
-    let setup = RunSetup::load(sc, None).unwrap();
-    let mut r = vsasim::sim::Run::start(&setup).unwrap();
-    let s = r.step(&setup).unwrap();
-    let guard = vsasim::sim::guard::Guard::new(&setup.vehicle, setup.scenario.speed.max_m_s());
+    let (mut r, s, guard) = quarter_car_one_step();
     let (carrier, _) = r.world.link_body("fl_carrier").unwrap();
     let b = &mut r.world.world.bodies[carrier];
     let p = b.translation();
