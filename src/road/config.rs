@@ -228,48 +228,21 @@ pub fn parse_road(text: &str, path: &Path) -> Result<RoadModel, RoadError> {
         let length = |key: &str, l: f64| {
             crate::input::check_range(path, &k(key), l, 0.0, 1000.0, "up to 1 km long")
         };
-        match o.shape {
-            ObstacleShape::HalfSine { length_m, height_m }
-            | ObstacleShape::Cleat {
-                length_m, height_m, ..
-            } => {
-                length("length_m", length_m)?;
-                height("height_m", height_m)?;
-            }
-            ObstacleShape::SpeedHump {
-                ramp_length_m,
-                plateau_length_m,
-                height_m,
-            } => {
-                length("ramp_length_m", ramp_length_m)?;
-                length("plateau_length_m", plateau_length_m)?;
-                height("height_m", height_m)?;
-            }
-            ObstacleShape::Pothole {
-                length_m, depth_m, ..
-            } => {
-                length("length_m", length_m)?;
-                height("depth_m", depth_m)?;
-            }
-            ObstacleShape::Step {
-                height_m,
-                transition_m,
-            } => {
-                length("transition_m", transition_m)?;
-                height("height_m", height_m)?;
-            }
-        }
+        // Each value: its sign or finiteness, then its physical range.
         match o.shape {
             ObstacleShape::HalfSine { length_m, height_m } => {
-                positive(path, &k("length_m"), length_m)?;
-                finite(path, &k("height_m"), height_m)?;
+                length("length_m", positive(path, &k("length_m"), length_m)?)?;
+                height("height_m", finite(path, &k("height_m"), height_m)?)?;
             }
             ObstacleShape::SpeedHump {
                 ramp_length_m,
                 plateau_length_m,
                 height_m,
             } => {
-                positive(path, &k("ramp_length_m"), ramp_length_m)?;
+                length(
+                    "ramp_length_m",
+                    positive(path, &k("ramp_length_m"), ramp_length_m)?,
+                )?;
                 if plateau_length_m.is_nan() || plateau_length_m < 0.0 {
                     return Err(invalid(
                         path,
@@ -278,31 +251,35 @@ pub fn parse_road(text: &str, path: &Path) -> Result<RoadModel, RoadError> {
                         "must not be negative",
                     ));
                 }
-                positive(path, &k("height_m"), height_m)?;
+                length("plateau_length_m", plateau_length_m)?;
+                height("height_m", positive(path, &k("height_m"), height_m)?)?;
             }
             ObstacleShape::Pothole {
                 length_m,
                 depth_m,
                 edge_length_m,
             } => {
-                positive(path, &k("length_m"), length_m)?;
-                positive(path, &k("depth_m"), depth_m)?;
+                length("length_m", positive(path, &k("length_m"), length_m)?)?;
+                height("depth_m", positive(path, &k("depth_m"), depth_m)?)?;
                 edges_fit(path, &k("edge_length_m"), edge_length_m, length_m)?;
             }
             ObstacleShape::Step {
                 height_m,
                 transition_m,
             } => {
-                finite(path, &k("height_m"), height_m)?;
-                positive(path, &k("transition_m"), transition_m)?;
+                height("height_m", finite(path, &k("height_m"), height_m)?)?;
+                length(
+                    "transition_m",
+                    positive(path, &k("transition_m"), transition_m)?,
+                )?;
             }
             ObstacleShape::Cleat {
                 length_m,
                 height_m,
                 edge_length_m,
             } => {
-                positive(path, &k("length_m"), length_m)?;
-                finite(path, &k("height_m"), height_m)?;
+                length("length_m", positive(path, &k("length_m"), length_m)?)?;
+                height("height_m", finite(path, &k("height_m"), height_m)?)?;
                 edges_fit(path, &k("edge_length_m"), edge_length_m, length_m)?;
             }
         }
