@@ -86,8 +86,8 @@ pub trait Observer {
     }
     /// After every step.
     fn observe_step(&mut self, sample: &Sample, world: &VehicleWorld) -> anyhow::Result<()>;
-    /// After the last step.
-    fn observe_final(&mut self) -> anyhow::Result<()> {
+    /// After the last step (the road, e.g. to draw it along the driven path).
+    fn observe_final(&mut self, _road: &dyn Road) -> anyhow::Result<()> {
         Ok(())
     }
 }
@@ -613,7 +613,7 @@ pub fn run(
         b.finish_and_clear();
     }
     for o in observers.iter_mut() {
-        o.observe_final()?;
+        o.observe_final(&setup.road)?;
     }
     Ok(RunResult {
         metrics,
@@ -785,7 +785,7 @@ impl Observer for CsvObserver {
         self.count += 1;
         Ok(())
     }
-    fn observe_final(&mut self) -> anyhow::Result<()> {
+    fn observe_final(&mut self, _road: &dyn crate::road::Road) -> anyhow::Result<()> {
         self.writer.flush()?;
         Ok(())
     }
