@@ -63,6 +63,8 @@ const COMPARE_OUTPUT_PREFIXES: [&str; 3] = ["damper_position_", "damper_force_",
 
 struct RunOut {
     name: String,
+    /// Value ranges of the recorded series (empty without a recording).
+    ranges: crate::telemetry::SeriesRanges,
     metrics: Value,
     samples: Vec<Sample>,
     spans: Vec<Option<(f64, f64)>>,
@@ -123,18 +125,21 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
     let every = a.telemetry.every(scenario.dt_s)?;
     let recording = a.telemetry.wants_recording();
     // One recording for all runs: each run's scene under runs/<damper>/, side by side.
+    let mut layout = crate::telemetry::LayoutSpec::for_runs(
+        &setups.iter().collect::<Vec<_>>(),
+        "metrics/comparison",
+    );
     let recorder = if recording {
         let r = crate::telemetry::Recorder::open(
             &a.telemetry.target(),
             &format!("{}-compare", scenario.name),
         )?;
-        let corners: Vec<String> = setups[0]
-            .vehicle
-            .corners
-            .iter()
-            .map(|c| c.id.as_str().to_string())
-            .collect();
-        r.send_blueprint(&corners, "runs")?;
+        let names: Vec<String> = setups.iter().map(|s| s.damper_name.clone()).collect();
+        r.send_properties(
+            &format!("{} — {}", scenario.name, names.join(" vs ")),
+            &crate::telemetry::recording_properties(&scenario, &names),
+        )?;
+        r.send_blueprint(&layout)?;
         Some(r)
     } else {
         None
@@ -151,11 +156,11 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
                     let mut trace = recorder.as_ref().map(|rec| {
                         crate::telemetry::RunTrace::new(
                             setup.damper_name.clone(),
+                            index,
                             every,
+                            crate::telemetry::scene_every(every, setup.scenario.dt_s),
                             rec.clone(),
-                            &format!("runs/{}/", setup.damper_name),
-                            Some(&setup.damper_name),
-                            5.0 * index as f32,
+                            crate::telemetry::run_offset_y_m(index),
                         )
                     });
                     let mut obs: Vec<&mut dyn Observer> = vec![];
@@ -165,10 +170,12 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
                     let r = run(setup, &mut obs, false)
                         .with_context(|| format!("damper `{}`", setup.damper_name))?;
                     let metrics = run_metrics(setup, &r);
-                    if let Some(t) = trace {
-                        t.finish(&metrics)?;
-                    }
+                    let ranges = match trace {
+                        Some(t) => t.finish(&metrics)?,
+                        None => Default::default(),
+                    };
                     Ok(RunOut {
+                        ranges,
                         name: setup.damper_name.clone(),
                         metrics,
                         spans: r.info.bypass_spans_m.clone(),
@@ -193,9 +200,6 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
     });
     let wall = t0.elapsed().as_secs_f64();
     let runs: Vec<RunOut> = results.into_iter().collect::<anyhow::Result<_>>()?;
-    if let Some(r) = &recorder {
-        r.flush()?;
-    }
     let sum_single: f64 = runs
         .iter()
         .map(|r| r.metrics["wall_time_s"].as_f64().unwrap_or(0.0))
@@ -277,6 +281,16 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
         runs.len(),
         sum_single
     );
+    // The recording (with the comparison table in it) before comparison.md and .json.
+    if let Some(r) = &recorder {
+        for run in &runs {
+            crate::telemetry::merge_ranges(&mut layout.ranges, &run.ranges);
+        }
+        // The layout again, now with axis ranges from the data (replaces the first one).
+        r.send_blueprint(&layout)?;
+        r.log_text("metrics/comparison", &md)?;
+        r.flush()?;
+    }
     crate::output::write_bytes(&out.join("comparison.md"), &md)?;
     // Plots.
     let cats: Vec<String> = KEY_METRICS

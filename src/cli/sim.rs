@@ -106,26 +106,33 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     )?;
     let recording = a.telemetry.wants_recording();
     let mut recorder = None;
+    let mut layout = None;
     let mut trace = if recording {
         let rec = crate::telemetry::Recorder::open(
             &a.telemetry.target(),
             &format!("{}-{}", setup.scenario.name, setup.damper_name),
         )?;
         recorder = Some(rec.clone());
-        let corners: Vec<String> = setup
-            .vehicle
-            .corners
-            .iter()
-            .map(|c| c.id.as_str().to_string())
-            .collect();
-        rec.send_blueprint(&corners, "/")?;
+        rec.send_properties(
+            &format!("{} — {}", setup.scenario.name, setup.damper_name),
+            &crate::telemetry::recording_properties(
+                &setup.scenario,
+                std::slice::from_ref(&setup.damper_name),
+            ),
+        )?;
+        let spec = crate::telemetry::LayoutSpec::for_runs(
+            &[&setup],
+            &format!("metrics/{}", setup.damper_name),
+        );
+        rec.send_blueprint(&spec)?;
+        layout = Some(spec);
         Some(crate::telemetry::RunTrace::new(
             setup.damper_name.clone(),
+            0,
             record_every,
+            crate::telemetry::scene_every(record_every, setup.scenario.dt_s),
             rec,
-            "",
-            None,
-            0.0,
+            crate::telemetry::run_offset_y_m(0),
         ))
     } else {
         None
@@ -137,7 +144,27 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     let r = run(&setup, &mut obs, true)?;
     let metrics = crate::sim::report::run_metrics(&setup, &r);
     if let Some(t) = trace {
-        t.finish(&metrics)?;
+        let ranges = t.finish(&metrics)?;
+        // The layout again, now with axis ranges from the data (replaces the first one),
+        // and the metrics view: the headline figures, then all of metrics.json.
+        if let (Some(rec), Some(mut spec)) = (&recorder, layout) {
+            spec.ranges = ranges;
+            rec.send_blueprint(&spec)?;
+            let mut md = format!(
+                "# {} — {}\n\n{}\n\n| metric | value |\n|---|---:|\n",
+                setup.scenario.name, setup.damper_name, setup.scenario.description
+            );
+            for (p, label) in super::compare::KEY_METRICS {
+                if let Some(v) = metrics.pointer(p).and_then(serde_json::Value::as_f64) {
+                    md += &format!("| {label} | {v:.4} |\n");
+                }
+            }
+            md += &format!(
+                "\nAll metrics (metrics.json):\n\n```json\n{}\n```\n",
+                serde_json::to_string_pretty(&metrics)?
+            );
+            rec.log_text(&spec.summary, &md)?;
+        }
     }
     // The time series and the recording first, the metrics last: a metrics.json means the
     // run finished and everything beside it is this run's.

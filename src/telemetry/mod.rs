@@ -5,20 +5,22 @@
 //! recording also holds the vehicle's URDF geometry, the road, tyre force arrows, the
 //! metrics, and a blueprint that opens in a useful layout.
 //!
-//! Entity paths: `vehicle/<body>` (pose each step of every rigid body, named after its URDF
-//! link; `vehicle/chassis` is the chassis), `vehicle/<body>/<link>_visual_<i>` (the URDF
-//! visual geometry of every link carried by that body), `vehicle/tire_forces` (one arrow
-//! per corner), `road/left_track`, `road/right_track`, `plots/<corner>/damper/{position_mm,
-//! velocity_m_s, force_n, bypass_open_fraction, chamber_pressure_mpa}`,
-//! `plots/<corner>/damper/groove_span/{start_mm, end_mm}`, `plots/<corner>/tire/{force_n,
-//! slip_ratio, slip_angle_deg}`, `plots/chassis/{accel_m_s2, attitude_deg, yaw_deg,
-//! yaw_rate_deg_s, speed_m_s}`, `plots/seat/az_m_s2`, `plots/driver/steering_wheel_deg`,
-//! `metrics`. Signals of one unit read together share an entity as named series
-//! (`chamber_pressure_mpa`: rebound, compression; `tire/force_n`: fx, fy, fz;
-//! `accel_m_s2`: x, y, z; `attitude_deg`: roll, pitch), because every entity costs a row id
-//! and a time stamp per row. A comparison puts each run's 3-D scene under `runs/<damper>/`
-//! and adds the damper's name as the last element of every plot path
-//! (`plots/fl/damper/force_n/vsa`), so one time-series view overlays all runs.
+//! Entity paths (`<run>`: the damper name of the run; one layout for `run` and `compare`):
+//! `runs/<run>/vehicle/<body>` (pose of every rigid body, named after its URDF link;
+//! `.../vehicle/chassis` is the chassis), `runs/<run>/vehicle/<body>/<link>_visual_<i>` (the
+//! URDF visual geometry), `runs/<run>/vehicle/tire_forces` (one arrow per corner),
+//! `runs/<run>/road/surface` (a mesh of the road around the driven path),
+//! `plots/{damper, tire, chassis}/<run>` (one entity per signal group and run, a series per
+//! signal and corner; see [`Group`]), `plots/groove_span_mm/<run>`, `metrics/<run>`,
+//! `metrics/comparison`. Every plot entity carries, statically, the CSV column of each of
+//! its series (`vsasim.csv_columns`, `vsasim.csv_scale`), which `tests/rerun/check_rrd.py`
+//! uses to compare every series with `timeseries.csv`. The recording has a name and
+//! properties (scenario, vehicle, road, dampers, vsasim version and git hash).
+
+pub mod blueprint;
+pub mod layout;
+
+pub use layout::LayoutSpec;
 
 use std::path::PathBuf;
 use std::sync::mpsc;
@@ -129,16 +131,47 @@ impl Recorder {
         })
     }
 
-    /// Send the layout: one scene rooted at `scene_origin`, plots per corner.
-    pub fn send_blueprint(&self, corners: &[String], scene_origin: &str) -> anyhow::Result<()> {
+    /// Send the layout (see [`layout`]).
+    pub fn send_blueprint(&self, spec: &LayoutSpec) -> anyhow::Result<()> {
+        let root = layout::layout(spec);
+        let (entity, half) = layout::camera_target(spec);
         for rec in &self.streams {
-            blueprint(corners, scene_origin).send(
-                rec,
-                rerun::blueprint::BlueprintActivation {
-                    make_active: true,
-                    make_default: true,
-                },
+            // What the camera tracks: the viewer follows the centre of an entity's bounding
+            // box and sets the chase distance from its size, so two invisible points on the
+            // tracked car span the cars to keep in view.
+            rec.log_static(
+                entity.as_str(),
+                &rerun::Points3D::new([[-half[0], -half[1], -half[2]], half])
+                    .with_radii([0.0f32])
+                    .with_colors([rerun::Color::from_unmultiplied_rgba(0, 0, 0, 0)]),
             )?;
+            blueprint::send(rec, &root)?;
+        }
+        Ok(())
+    }
+
+    /// Name the recording and set its properties (shown by the viewer's recording panel,
+    /// read by `rerun rrd` tools): `properties` as `key = value` text under `vsasim`.
+    pub fn send_properties(
+        &self,
+        name: &str,
+        properties: &[(&'static str, String)],
+    ) -> anyhow::Result<()> {
+        let mut values = rerun::AnyValues::default();
+        for (k, v) in properties {
+            values = values.with_component::<rerun::components::Text>(*k, [v.as_str()]);
+        }
+        for rec in &self.streams {
+            rec.send_recording_name(name)?;
+            rec.send_property("vsasim", &values)?;
+        }
+        Ok(())
+    }
+
+    /// Log a markdown text (e.g. the comparison table) at `entity`.
+    pub fn log_text(&self, entity: &str, markdown: &str) -> anyhow::Result<()> {
+        for rec in &self.streams {
+            rec.log_static(entity, &rerun::TextDocument::from_markdown(markdown))?;
         }
         Ok(())
     }
@@ -171,13 +204,129 @@ impl Recorder {
     }
 }
 
+/// Colours of the runs, in run order (Okabe–Ito, distinguishable with colour-blindness):
+/// each run's car, labels, tyre arrows and plot lines carry its colour.
+pub const RUN_COLORS: [[u8; 3]; 7] = [
+    [230, 159, 0],
+    [86, 180, 233],
+    [0, 158, 115],
+    [204, 121, 167],
+    [0, 114, 178],
+    [213, 94, 0],
+    [240, 228, 66],
+];
+
+/// The colour of run `index`.
+pub fn run_color(index: usize) -> [u8; 3] {
+    RUN_COLORS[index % RUN_COLORS.len()]
+}
+
+/// Largest rate of the 3-D scene (body poses, tyre arrows), Hz. The viewer draws at most
+/// ~60 frames per second, and the motions drawn (body, wheel hop at 10–15 Hz) are resolved
+/// at 100 Hz; the plots keep the full recording rate.
+pub const SCENE_RATE_HZ: f64 = 100.0;
+
+/// A group of plotted signals: one entity under `plots/` (per run). A per-corner group holds
+/// one series per signal and corner (signal-major: all corners of the first signal, then of
+/// the second, …); the chassis group one per signal. Every entity costs a 16-byte row id and
+/// an 8-byte time stamp per row, more than the value it carries and what dominated a
+/// recording's size at full rate: three entities instead of the 45 of one per signal and
+/// corner. The views pick their series out of a group (the others transparent and
+/// unnamed) and set their own axis range, so signals of any unit and scale can share one.
+pub(crate) struct Group {
+    pub(crate) path: &'static str,
+    /// Per signal: CSV column (`{c}` is the corner id, if per corner), scale from the CSV
+    /// column to the plotted unit, short name.
+    pub(crate) signals: &'static [(&'static str, f64, &'static str)],
+    pub(crate) per_corner: bool,
+}
+
+impl Group {
+    /// Number of series for `corners` corners.
+    pub(crate) fn series(&self, corners: usize) -> usize {
+        self.signals.len() * if self.per_corner { corners } else { 1 }
+    }
+
+    /// Index of signal `name` (of corner `corner` for a per-corner group) among the series.
+    pub(crate) fn index(&self, name: &str, corner: usize, corners: usize) -> usize {
+        let i = self
+            .signals
+            .iter()
+            .position(|s| s.2 == name)
+            .unwrap_or_else(|| panic!("no signal {name} in plots/{}", self.path));
+        if self.per_corner {
+            i * corners + corner
+        } else {
+            i
+        }
+    }
+}
+
+/// The damper signals, per corner.
+pub(crate) const DAMPER: Group = Group {
+    path: "damper",
+    signals: &[
+        ("{c}_damper_position_m", 1e3, "position_mm"),
+        ("{c}_damper_velocity_m_s", 1.0, "velocity_m_s"),
+        ("{c}_damper_force_n", 1.0, "force_n"),
+        ("{c}_bypass_open_fraction", 1.0, "bypass_open_fraction"),
+        (
+            "{c}_rebound_chamber_pressure_pa",
+            1e-6,
+            "rebound_pressure_mpa",
+        ),
+        (
+            "{c}_compression_chamber_pressure_pa",
+            1e-6,
+            "compression_pressure_mpa",
+        ),
+    ],
+    per_corner: true,
+};
+
+/// The tyre signals, per corner.
+pub(crate) const TIRE: Group = Group {
+    path: "tire",
+    signals: &[
+        ("{c}_tire_fz_n", 1.0, "fz_n"),
+        ("{c}_tire_fx_n", 1.0, "fx_n"),
+        ("{c}_tire_fy_n", 1.0, "fy_n"),
+        ("{c}_slip_ratio", 1.0, "slip_ratio"),
+        ("{c}_slip_angle_deg", 1.0, "slip_angle_deg"),
+    ],
+    per_corner: true,
+};
+
+/// The chassis, seat and driver signals (body-frame accelerations, kinematic).
+pub(crate) const CHASSIS: Group = Group {
+    path: "chassis",
+    signals: &[
+        ("ax_m_s2", 1.0, "ax_m_s2"),
+        ("ay_m_s2", 1.0, "ay_m_s2"),
+        ("az_m_s2", 1.0, "az_m_s2"),
+        ("seat_az_m_s2", 1.0, "seat_az_m_s2"),
+        ("roll_deg", 1.0, "roll_deg"),
+        ("pitch_deg", 1.0, "pitch_deg"),
+        ("steering_wheel_deg", 1.0, "steering_wheel_deg"),
+        ("yaw_rate_deg_s", 1.0, "yaw_rate_deg_s"),
+        ("vx_m_s", 1.0, "speed_m_s"),
+    ],
+    per_corner: false,
+};
+
+/// Every group, in the order of a block's scalar columns.
+pub(crate) const GROUPS: [&Group; 3] = [&DAMPER, &TIRE, &CHASSIS];
+
 /// Rows of one block.
 #[derive(Default)]
 struct Block {
+    /// Times of the plot rows.
     times: Vec<f64>,
-    poses: Vec<Vec<([f32; 3], [f32; 4])>>,
     /// Per plot entity, its series' values row after row.
     scalars: Vec<Vec<f64>>,
+    /// Times of the scene rows.
+    scene_times: Vec<f64>,
+    poses: Vec<Vec<([f32; 3], [f32; 4])>>,
     /// Tyre force arrows, the corners' arrows row after row.
     arrows: Vec<([f32; 3], [f32; 3])>,
 }
@@ -186,8 +335,9 @@ impl Block {
     /// Empty every column, keeping its allocation.
     fn clear(&mut self) {
         self.times.clear();
-        self.poses.iter_mut().for_each(Vec::clear);
         self.scalars.iter_mut().for_each(Vec::clear);
+        self.scene_times.clear();
+        self.poses.iter_mut().for_each(Vec::clear);
         self.arrows.clear();
     }
 }
@@ -195,8 +345,10 @@ impl Block {
 /// Entity layout of one run in a recording.
 #[derive(Clone)]
 struct Layout {
+    /// `runs/<name>/`.
     scene: String,
-    leaf: Option<String>,
+    /// The run's name, the last element of its plot entities.
+    leaf: String,
     links: Vec<String>,
     /// Body and fixed offset of each of `links`, looked up once.
     link_bodies: Vec<(
@@ -206,16 +358,22 @@ struct Layout {
     corners: Vec<String>,
     /// Plot entity (under `plots/`) and number of series it holds, one per scalar column.
     scalar_paths: Vec<(String, usize)>,
-    spans: Vec<Option<(f64, f64)>>,
 }
 
 impl Layout {
     fn plot(&self, p: &str) -> String {
-        match &self.leaf {
-            Some(l) => format!("{p}/{l}"),
-            None => p.to_string(),
-        }
+        plot_entity(p, &self.leaf)
     }
+}
+
+/// The entity of plotted quantity `path` of run `run`.
+pub fn plot_entity(path: &str, run: &str) -> String {
+    format!("plots/{path}/{run}")
+}
+
+/// The 3-D scene root of run `run`.
+pub fn scene_root(run: &str) -> String {
+    format!("runs/{run}")
 }
 
 /// Rows per block handed to the sender thread.
@@ -225,53 +383,41 @@ impl Layout {
 pub const BLOCK_ROWS: usize = 2000;
 
 fn send_block(rec: &RecordingStream, l: &Layout, b: &Block) -> anyhow::Result<()> {
+    if !b.scene_times.is_empty() {
+        let column =
+            rerun::TimeColumn::new_duration_secs("sim_time", b.scene_times.iter().copied());
+        for (i, link) in l.links.iter().enumerate() {
+            let e = format!("{}vehicle/{link}", l.scene);
+            let tr = rerun::Transform3D::update_fields()
+                .with_many_translation(b.poses[i].iter().map(|p| p.0))
+                .with_many_quaternion(b.poses[i].iter().map(|p| rerun::Quaternion::from_xyzw(p.1)));
+            rec.send_columns(e.as_str(), [column.clone()], tr.columns_of_unit_batches()?)?;
+        }
+        if !l.corners.is_empty() {
+            // One entity, one arrow per corner and row.
+            let e = format!("{}vehicle/tire_forces", l.scene);
+            let a = rerun::Arrows3D::update_fields()
+                .with_origins(b.arrows.iter().map(|a| a.0))
+                .with_vectors(b.arrows.iter().map(|a| a.1));
+            rec.send_columns(
+                e.as_str(),
+                [column.clone()],
+                a.columns(std::iter::repeat_n(l.corners.len(), b.scene_times.len()))?,
+            )?;
+        }
+    }
     if b.times.is_empty() {
         return Ok(());
     }
     // One time column per block; its buffer is shared by every entity's chunk.
     let column = rerun::TimeColumn::new_duration_secs("sim_time", b.times.iter().copied());
-    let time = || column.clone();
-    for (i, link) in l.links.iter().enumerate() {
-        let e = format!("{}vehicle/{link}", l.scene);
-        let tr = rerun::Transform3D::update_fields()
-            .with_many_translation(b.poses[i].iter().map(|p| p.0))
-            .with_many_quaternion(b.poses[i].iter().map(|p| rerun::Quaternion::from_xyzw(p.1)));
-        rec.send_columns(e.as_str(), [time()], tr.columns_of_unit_batches()?)?;
-    }
     let rows = b.times.len();
-    if !l.corners.is_empty() {
-        // One entity, one arrow per corner and row.
-        let e = format!("{}vehicle/tire_forces", l.scene);
-        let a = rerun::Arrows3D::update_fields()
-            .with_origins(b.arrows.iter().map(|a| a.0))
-            .with_vectors(b.arrows.iter().map(|a| a.1));
-        rec.send_columns(
-            e.as_str(),
-            [time()],
-            a.columns(std::iter::repeat_n(l.corners.len(), rows))?,
-        )?;
-    }
     for ((p, n), v) in l.scalar_paths.iter().zip(&b.scalars) {
         rec.send_columns(
             l.plot(p).as_str(),
-            [time()],
+            [column.clone()],
             rerun::Scalars::new(v.iter().copied()).columns(std::iter::repeat_n(*n, rows))?,
         )?;
-    }
-    // The groove span is constant: two points per block draw the same line.
-    let ends = [b.times[0], b.times[b.times.len() - 1]];
-    for (i, c) in l.corners.iter().enumerate() {
-        if let Some((lo, hi)) = l.spans[i] {
-            for (name, v) in [("start_mm", lo), ("end_mm", hi)] {
-                let e = l.plot(&format!("plots/{c}/damper/groove_span/{name}"));
-                let t = rerun::TimeColumn::new_duration_secs("sim_time", ends);
-                rec.send_columns(
-                    e.as_str(),
-                    [t],
-                    rerun::Scalars::new([v * 1e3, v * 1e3]).columns_of_unit_batches()?,
-                )?;
-            }
-        }
     }
     Ok(())
 }
@@ -280,43 +426,55 @@ fn send_block(rec: &RecordingStream, l: &Layout, b: &Block) -> anyhow::Result<()
 pub struct RunTrace {
     /// Damper name of the run.
     pub name: String,
+    color: [u8; 3],
     every: usize,
+    scene_every: usize,
     count: usize,
     recorder: Recorder,
     layout: Option<Layout>,
-    scene: String,
-    leaf: Option<String>,
     offset_y: f32,
     block: Block,
     rows: usize,
+    /// The driven path (x, y, heading), a point every [`PATH_STEP_M`], for the road surface.
+    path: Vec<[f64; 3]>,
+    /// Smallest and largest value of every series of every plot entity (in the order of
+    /// the layout's `scalar_paths`), for the plots' axis ranges.
+    ranges: Vec<Vec<(f64, f64)>>,
     worker: Option<(mpsc::SyncSender<Block>, JoinHandle<anyhow::Result<()>>)>,
     /// Blocks the sender thread has finished with, for reuse (no fresh pages per block).
     spent: Option<mpsc::Receiver<Block>>,
 }
 
+/// Spacing of the recorded driven path, m.
+const PATH_STEP_M: f64 = 0.1;
+
 impl RunTrace {
-    /// Record every `every`-th step of a run into `recorder`; the 3-D scene under `scene`
-    /// (e.g. `runs/vsa/`, or empty), plot paths ending in `leaf` if given, the scene
-    /// shifted sideways by `offset_y` metres.
+    /// Record run `name` (its colour: run `index`) into `recorder`: the plots every
+    /// `every`-th step, the 3-D scene at most at [`SCENE_RATE_HZ`] (`scene_every`-th step,
+    /// see [`scene_every`]); the scene under `runs/<name>/`, shifted sideways by `offset_y`
+    /// metres, the plot entities ending in `/<name>`.
     pub fn new(
         name: impl Into<String>,
+        index: usize,
         every: usize,
+        scene_every: usize,
         recorder: Recorder,
-        scene: &str,
-        leaf: Option<&str>,
         offset_y: f32,
     ) -> Self {
+        let every = every.max(1);
         Self {
             name: name.into(),
-            every: every.max(1),
+            color: run_color(index),
+            every,
+            scene_every: scene_every.max(every),
             count: 0,
             recorder,
             layout: None,
-            scene: scene.to_string(),
-            leaf: leaf.map(str::to_string),
             offset_y,
             block: Block::default(),
             rows: 0,
+            path: Vec::new(),
+            ranges: Vec::new(),
             worker: None,
             spent: None,
         }
@@ -339,15 +497,17 @@ impl RunTrace {
         }
         let l = self.layout.as_ref().expect("initialised");
         let cap = BLOCK_ROWS;
+        let scene_cap = cap / (self.scene_every / self.every).max(1) + 1;
         Block {
             times: Vec::with_capacity(cap),
-            poses: vec![Vec::with_capacity(cap); l.links.len()],
             scalars: l
                 .scalar_paths
                 .iter()
                 .map(|(_, n)| Vec::with_capacity(cap * n))
                 .collect(),
-            arrows: Vec::with_capacity(cap * l.corners.len()),
+            scene_times: Vec::with_capacity(scene_cap),
+            poses: vec![Vec::with_capacity(scene_cap); l.links.len()],
+            arrows: Vec::with_capacity(scene_cap * l.corners.len()),
         }
     }
 
@@ -361,18 +521,16 @@ impl RunTrace {
         Ok(())
     }
 
-    /// Log the run's metrics and wait for the sender thread. The recording is complete once
-    /// its [`Recorder`] is flushed, which the recorder's owner does once for all its runs.
-    pub fn finish(mut self, metrics: &serde_json::Value) -> anyhow::Result<()> {
+    /// Log the run's metrics (`metrics/<name>`, JSON) and wait for the sender thread. The
+    /// recording is complete once its [`Recorder`] is flushed, which the recorder's owner
+    /// does once for all its runs.
+    pub fn finish(mut self, metrics: &serde_json::Value) -> anyhow::Result<SeriesRanges> {
         if let Some((tx, h)) = self.worker.take() {
             drop(tx);
             h.join()
                 .map_err(|_| anyhow::anyhow!("the recording thread panicked"))??;
         }
-        let e = match &self.leaf {
-            Some(l) => format!("metrics/{l}"),
-            None => "metrics".into(),
-        };
+        let e = format!("metrics/{}", self.name);
         for rec in &self.recorder.streams {
             rec.log_static(
                 e.as_str(),
@@ -382,8 +540,97 @@ impl RunTrace {
                 )),
             )?;
         }
+        let mut out = SeriesRanges::new();
+        if let Some(l) = &self.layout {
+            for ((p, _), r) in l.scalar_paths.iter().zip(&self.ranges) {
+                out.insert(p.clone(), r.clone());
+            }
+        }
+        Ok(out)
+    }
+
+    /// The road surface around the driven path: a mesh strip ±[`ROAD_HALF_WIDTH_M`] wide,
+    /// sampled from the road itself (roughness and obstacles included), coloured by height.
+    fn log_road(&self, road: &dyn Road) -> anyhow::Result<()> {
+        if self.path.len() < 2 {
+            return Ok(());
+        }
+        // Stations at least 0.3 m apart (short obstacles stay visible), at most ~2500.
+        let stride = self.path.len().div_ceil(2500).max(3);
+        let stations: Vec<[f64; 3]> = self
+            .path
+            .iter()
+            .step_by(stride)
+            .chain(self.path.last())
+            .copied()
+            .collect();
+        let n_lat = (2.0 * ROAD_HALF_WIDTH_M / 0.4).round() as usize + 1;
+        let mut pos: Vec<[f32; 3]> = Vec::with_capacity(stations.len() * n_lat);
+        let mut heights = Vec::with_capacity(stations.len() * n_lat);
+        for p in &stations {
+            let (s, c) = p[2].sin_cos();
+            for j in 0..n_lat {
+                let d =
+                    -ROAD_HALF_WIDTH_M + 2.0 * ROAD_HALF_WIDTH_M * j as f64 / (n_lat - 1) as f64;
+                let (x, y) = (p[0] - s * d, p[1] + c * d);
+                let z = road.height_m(x, y);
+                heights.push(z);
+                pos.push([x as f32, y as f32, z as f32]);
+            }
+        }
+        // Colour: height relative to the strip's mean, ±3 standard deviations (at least
+        // ±5 mm) from blue (low) over grey to orange (high).
+        let mean = heights.iter().sum::<f64>() / heights.len() as f64;
+        let sd =
+            (heights.iter().map(|h| (h - mean).powi(2)).sum::<f64>() / heights.len() as f64).sqrt();
+        let span = (3.0 * sd).max(0.005);
+        let colors: Vec<rerun::Color> = heights
+            .iter()
+            .map(|h| {
+                let u = ((h - mean) / span).clamp(-1.0, 1.0);
+                let (lo, mid, hi) = (
+                    [40.0, 90.0, 160.0],
+                    [95.0, 95.0, 95.0],
+                    [200.0, 120.0, 40.0],
+                );
+                let (a, b, t) = if u < 0.0 { (mid, lo, -u) } else { (mid, hi, u) };
+                let m = |k: usize| (a[k] + (b[k] - a[k]) * t) as u8;
+                rerun::Color::from_rgb(m(0), m(1), m(2))
+            })
+            .collect();
+        let mut tris: Vec<[u32; 3]> = Vec::with_capacity(2 * stations.len() * n_lat);
+        for i in 0..stations.len() - 1 {
+            for j in 0..n_lat - 1 {
+                let a = (i * n_lat + j) as u32;
+                let b = a + n_lat as u32;
+                tris.push([a, b, a + 1]);
+                tris.push([a + 1, b, b + 1]);
+            }
+        }
+        let e = format!("{}road/surface", scene_root(&self.name) + "/");
+        for rec in &self.recorder.streams {
+            rec.log_static(
+                e.as_str(),
+                &rerun::Mesh3D::new(pos.clone())
+                    .with_triangle_indices(tris.clone())
+                    .with_vertex_colors(colors.clone()),
+            )?;
+        }
         Ok(())
     }
+}
+
+/// Half width of the drawn road strip, m (a track of up to ~1.6 m and a margin).
+pub const ROAD_HALF_WIDTH_M: f64 = 2.4;
+
+/// Every how many steps the 3-D scene is recorded, for plots recorded every `every` steps
+/// at step `dt_s` (a multiple of `every`, at most [`SCENE_RATE_HZ`]).
+pub fn scene_every(every: usize, dt_s: f64) -> usize {
+    let every = every.max(1);
+    let k = (1.0 / (SCENE_RATE_HZ * dt_s * every as f64))
+        .ceil()
+        .max(1.0) as usize;
+    every * k
 }
 
 impl Observer for RunTrace {
@@ -391,10 +638,11 @@ impl Observer for RunTrace {
         &mut self,
         info: &RunInfo,
         world: &VehicleWorld,
-        road: &dyn Road,
+        _road: &dyn Road,
     ) -> anyhow::Result<()> {
         let urdf = &world.config.urdf;
         let model = &world.model;
+        let chassis_body = model.bodies[&world.config.chassis_link];
         // One pose per rigid body (links merged into a body keep their fixed offset, which
         // goes into the static transform of their visuals).
         let mut links: Vec<String> = urdf.links.keys().cloned().collect();
@@ -411,13 +659,17 @@ impl Observer for RunTrace {
         for l in &links {
             let owner = owner_of(l);
             let offset = model.link_offsets[l];
+            let on_chassis = model.bodies[l] == chassis_body;
             for (i, v) in urdf.links[l].visuals.iter().enumerate() {
-                visuals.push(Visual {
-                    entity: format!("{owner}/{l}_visual_{i}"),
-                    origin: pose32(&(offset * v.origin)),
-                    geometry: v.geometry.clone(),
-                    rgba: v.rgba,
-                });
+                visuals.push((
+                    Visual {
+                        entity: format!("{owner}/{l}_visual_{i}"),
+                        origin: pose32(&(offset * v.origin)),
+                        geometry: v.geometry.clone(),
+                        rgba: v.rgba,
+                    },
+                    on_chassis,
+                ));
             }
         }
         let mut owners: Vec<String> = model
@@ -432,18 +684,9 @@ impl Observer for RunTrace {
             .iter()
             .map(|c| c.as_str().to_string())
             .collect();
-        let mut series: Vec<(String, &[&str])> = Vec::new();
-        for c in &corners {
-            for (s, names) in CORNER_SERIES {
-                series.push((format!("plots/{c}/{s}"), names));
-            }
-        }
-        for (s, names) in CHASSIS_SERIES {
-            series.push((format!("plots/{s}"), names));
-        }
-        let scalar_paths = series
+        let scalar_paths: Vec<(String, usize)> = GROUPS
             .iter()
-            .map(|(p, names)| (p.clone(), names.len().max(1)))
+            .map(|g| (g.path.to_string(), g.series(corners.len())))
             .collect();
         let link_bodies = owners
             .iter()
@@ -454,36 +697,23 @@ impl Observer for RunTrace {
             })
             .collect::<anyhow::Result<Vec<_>>>()?;
         let layout = Layout {
-            scene: self.scene.clone(),
-            leaf: self.leaf.clone(),
+            scene: format!("{}/", scene_root(&self.name)),
+            leaf: self.name.clone(),
             links: owners,
             link_bodies,
-            corners,
+            corners: corners.clone(),
             scalar_paths,
-            spans: info.bypass_spans_m.clone(),
         };
-        // Static content now: geometry, road, scene offset.
-        let length = 40.0 + 50.0 * info.duration_s;
-        let tracks: Vec<Vec<[f32; 3]>> = [0.75, -0.75]
-            .iter()
-            .map(|&y| {
-                (0..=((length + 20.0) / 0.25) as usize)
-                    .map(|i| {
-                        let x = -20.0 + 0.25 * i as f64;
-                        [x as f32, y as f32, road.height_m(x, y) as f32]
-                    })
-                    .collect()
-            })
-            .collect();
+        let [r, g, b] = self.color;
+        let run_color = rerun::Color::from_rgb(r, g, b);
+        let mut labelled = false;
         for rec in &self.recorder.streams {
-            if !self.scene.is_empty() {
-                rec.log_static(
-                    self.scene.trim_end_matches('/'),
-                    &rerun::Transform3D::from_translation([0.0, self.offset_y, 0.0]),
-                )?;
-            }
-            for v in &visuals {
-                let e = format!("{}vehicle/{}", self.scene, v.entity);
+            rec.log_static(
+                scene_root(&self.name).as_str(),
+                &rerun::Transform3D::from_translation([0.0, self.offset_y, 0.0]),
+            )?;
+            for (v, on_chassis) in &visuals {
+                let e = format!("{}vehicle/{}", layout.scene, v.entity);
                 rec.log_static(
                     e.as_str(),
                     &rerun::Transform3D::from_translation_rotation(
@@ -491,17 +721,26 @@ impl Observer for RunTrace {
                         rerun::Quaternion::from_xyzw(v.origin.1),
                     ),
                 )?;
-                let c = color(v.rgba);
+                // The body in the run's colour, the first box labelled with the run's name.
+                let c = if *on_chassis {
+                    run_color
+                } else {
+                    color(v.rgba)
+                };
                 match &v.geometry {
-                    LinkGeometry::Box { size_m } => rec.log_static(
-                        e.as_str(),
-                        &rerun::Boxes3D::from_sizes([[
+                    LinkGeometry::Box { size_m } => {
+                        let mut bx = rerun::Boxes3D::from_sizes([[
                             size_m[0] as f32,
                             size_m[1] as f32,
                             size_m[2] as f32,
                         ]])
-                        .with_colors([c]),
-                    )?,
+                        .with_colors([c]);
+                        if *on_chassis && !labelled {
+                            bx = bx.with_labels([self.name.as_str()]).with_show_labels(true);
+                            labelled = true;
+                        }
+                        rec.log_static(e.as_str(), &bx)?
+                    }
                     LinkGeometry::Cylinder { radius_m, length_m }
                     | LinkGeometry::Capsule { radius_m, length_m } => rec.log_static(
                         e.as_str(),
@@ -518,21 +757,64 @@ impl Observer for RunTrace {
                     LinkGeometry::Mesh { .. } => {}
                 }
             }
-            for (p, names) in series.iter().filter(|(_, n)| !n.is_empty()) {
-                let names = names.iter().map(|n| match &self.leaf {
-                    Some(l) => format!("{n} ({l})"),
-                    None => n.to_string(),
-                });
-                rec.log_static(
-                    layout.plot(p).as_str(),
-                    &rerun::SeriesLines::new().with_names(names),
-                )?;
+            rec.log_static(
+                format!("{}vehicle/tire_forces", layout.scene).as_str(),
+                &rerun::Arrows3D::update_fields()
+                    .with_colors([run_color])
+                    .with_radii([0.02]),
+            )?;
+            // Per plot entity: legend names, the run's colour, and which CSV column each
+            // series is (tests/rerun/check_rrd.py checks every series against the CSV).
+            for g in GROUPS {
+                let mut cols = Vec::new();
+                let mut scales = Vec::new();
+                let mut names = Vec::new();
+                for &(csv, scale, signal) in g.signals {
+                    let targets: Vec<Option<&String>> = if g.per_corner {
+                        corners.iter().map(Some).collect()
+                    } else {
+                        vec![None]
+                    };
+                    for c in targets {
+                        match c {
+                            Some(c) => {
+                                cols.push(csv.replace("{c}", c));
+                                names.push(format!("{} {c} {signal}", self.name));
+                            }
+                            None => {
+                                cols.push(csv.to_string());
+                                names.push(format!("{} {signal}", self.name));
+                            }
+                        }
+                        scales.push(scale);
+                    }
+                }
+                log_series_meta(rec, &layout.plot(g.path), &names, run_color, &cols, &scales)?;
             }
-            for (name, t) in ["left_track", "right_track"].iter().zip(&tracks) {
+            // The groove span, start and end per corner: two rows (run start and end) draw
+            // it as horizontal lines on the piston-position plots.
+            if info.bypass_spans_m.iter().any(Option::is_some) {
+                let e = layout.plot("groove_span_mm");
+                let mut vals = Vec::new();
+                let mut names = Vec::new();
+                for (c, s) in corners.iter().zip(&info.bypass_spans_m) {
+                    let (lo, hi) = s.map_or((f64::NAN, f64::NAN), |(a, b)| (a * 1e3, b * 1e3));
+                    vals.extend([lo, hi]);
+                    names.extend([format!("groove start {c}"), format!("groove end {c}")]);
+                }
                 rec.log_static(
-                    format!("{}road/{name}", self.scene).as_str(),
-                    &rerun::LineStrips3D::new([t.clone()])
-                        .with_colors([rerun::Color::from_rgb(90, 90, 90)]),
+                    e.as_str(),
+                    &rerun::SeriesLines::new()
+                        .with_names(names)
+                        .with_colors([rerun::Color::from_rgb(150, 150, 150)])
+                        .with_widths([1.0f32]),
+                )?;
+                let t = rerun::TimeColumn::new_duration_secs("sim_time", [0.0, info.duration_s]);
+                let rows: Vec<f64> = vals.iter().chain(&vals).copied().collect();
+                rec.send_columns(
+                    e.as_str(),
+                    [t],
+                    rerun::Scalars::new(rows).columns([vals.len(), vals.len()])?,
                 )?;
             }
         }
@@ -556,6 +838,11 @@ impl Observer for RunTrace {
             })?;
         self.worker = Some((tx, handle));
         self.spent = Some(rx_spent);
+        self.ranges = layout
+            .scalar_paths
+            .iter()
+            .map(|(_, n)| vec![(f64::INFINITY, f64::NEG_INFINITY); *n])
+            .collect();
         self.layout = Some(layout);
         self.block = self.new_block();
         Ok(())
@@ -563,66 +850,92 @@ impl Observer for RunTrace {
 
     fn observe_step(&mut self, s: &Sample, world: &VehicleWorld) -> anyhow::Result<()> {
         self.count += 1;
-        if !(self.count - 1).is_multiple_of(self.every) {
+        let step = self.count - 1;
+        let far = self
+            .path
+            .last()
+            .is_none_or(|p| (s.position_m[0] - p[0]).hypot(s.position_m[1] - p[1]) >= PATH_STEP_M);
+        if far {
+            self.path
+                .push([s.position_m[0], s.position_m[1], s.attitude_rad[2]]);
+        }
+        if !step.is_multiple_of(self.every) {
             return Ok(());
         }
         let layout = self.layout.as_ref().expect("initialised");
         let b = &mut self.block;
         b.times.push(s.time_s);
-        for (i, (body, offset)) in layout.link_bodies.iter().enumerate() {
-            b.poses[i].push(pose32(&(world.body_pose(*body) * *offset)));
+        // In the order of GROUPS and of each group's signals (signal-major).
+        let v = &mut b.scalars;
+        let cs = &s.corners;
+        let d = &mut v[0];
+        d.extend(cs.iter().map(|c| c.damper_position_m * 1e3));
+        d.extend(cs.iter().map(|c| c.damper_velocity_m_s));
+        d.extend(cs.iter().map(|c| c.damper.force_n));
+        d.extend(cs.iter().map(|c| c.damper.bypass_open_fraction));
+        d.extend(
+            cs.iter()
+                .map(|c| c.damper.rebound_chamber_pressure_pa * 1e-6),
+        );
+        d.extend(
+            cs.iter()
+                .map(|c| c.damper.compression_chamber_pressure_pa * 1e-6),
+        );
+        let t = &mut v[1];
+        t.extend(cs.iter().map(|c| c.tire.fz_n));
+        t.extend(cs.iter().map(|c| c.tire.fx_n));
+        t.extend(cs.iter().map(|c| c.tire.fy_n));
+        t.extend(cs.iter().map(|c| c.tire.kappa));
+        t.extend(cs.iter().map(|c| c.tire.alpha_rad.to_degrees()));
+        let ch = &mut v[2];
+        ch.extend_from_slice(&s.accel_body_m_s2);
+        ch.push(s.seat_accel_body_m_s2[2]);
+        ch.extend(
+            [s.attitude_rad[0], s.attitude_rad[1], s.steering_wheel_rad].map(f64::to_degrees),
+        );
+        ch.push(s.rates_body_rad_s[2].to_degrees());
+        ch.push(s.velocity_body_m_s[0]);
+        debug_assert!(
+            GROUPS
+                .iter()
+                .zip(&b.scalars)
+                .all(|(g, v)| v.len() % g.series(cs.len()) == 0),
+            "every group's row is complete"
+        );
+        for (r, v) in self.ranges.iter_mut().zip(&b.scalars) {
+            let last = &v[v.len() - r.len()..];
+            for (r, &x) in r.iter_mut().zip(last) {
+                if x.is_finite() {
+                    *r = (r.0.min(x), r.1.max(x));
+                }
+            }
         }
-        // In the order of CORNER_SERIES, per corner, then CHASSIS_SERIES.
-        let mut k = 0;
-        let mut put = |vals: &[f64]| {
-            b.scalars[k].extend_from_slice(vals);
-            k += 1;
-        };
-        for c in &s.corners {
-            let d = &c.damper;
-            put(&[c.damper_position_m * 1e3]);
-            put(&[c.damper_velocity_m_s]);
-            put(&[d.force_n]);
-            put(&[d.bypass_open_fraction]);
-            put(&[
-                d.rebound_chamber_pressure_pa * 1e-6,
-                d.compression_chamber_pressure_pa * 1e-6,
-            ]);
-            put(&[c.tire.fx_n, c.tire.fy_n, c.tire.fz_n]);
-            put(&[c.tire.kappa]);
-            put(&[c.tire.alpha_rad.to_degrees()]);
-        }
-        put(&s.accel_body_m_s2);
-        put(&[
-            s.attitude_rad[0].to_degrees(),
-            s.attitude_rad[1].to_degrees(),
-        ]);
-        put(&[s.attitude_rad[2].to_degrees()]);
-        put(&[s.rates_body_rad_s[2].to_degrees()]);
-        put(&[s.velocity_body_m_s[0]]);
-        put(&[s.seat_accel_body_m_s2[2]]);
-        put(&[s.steering_wheel_rad.to_degrees()]);
-        debug_assert_eq!(k, b.scalars.len());
-        let yaw = s.attitude_rad[2];
-        for c in &s.corners {
-            let o = [
-                c.wheel_center_m[0] as f32,
-                c.wheel_center_m[1] as f32,
-                c.road_height_m as f32,
-            ];
-            // 1 m of arrow per 5 kN; the in-plane forces turned by the heading.
-            let (fx, fy) = (
-                c.tire.fx_n * yaw.cos() - c.tire.fy_n * yaw.sin(),
-                c.tire.fx_n * yaw.sin() + c.tire.fy_n * yaw.cos(),
-            );
-            b.arrows.push((
-                o,
-                [
-                    (fx / 5000.0) as f32,
-                    (fy / 5000.0) as f32,
-                    (c.tire.fz_n / 5000.0) as f32,
-                ],
-            ));
+        if step.is_multiple_of(self.scene_every) {
+            b.scene_times.push(s.time_s);
+            for (i, (body, offset)) in layout.link_bodies.iter().enumerate() {
+                b.poses[i].push(pose32(&(world.body_pose(*body) * *offset)));
+            }
+            let yaw = s.attitude_rad[2];
+            for c in &s.corners {
+                let o = [
+                    c.wheel_center_m[0] as f32,
+                    c.wheel_center_m[1] as f32,
+                    c.road_height_m as f32,
+                ];
+                // 1 m of arrow per 5 kN; the in-plane forces turned by the heading.
+                let (fx, fy) = (
+                    c.tire.fx_n * yaw.cos() - c.tire.fy_n * yaw.sin(),
+                    c.tire.fx_n * yaw.sin() + c.tire.fy_n * yaw.cos(),
+                );
+                b.arrows.push((
+                    o,
+                    [
+                        (fx / ARROW_N_PER_M) as f32,
+                        (fy / ARROW_N_PER_M) as f32,
+                        (c.tire.fz_n / ARROW_N_PER_M) as f32,
+                    ],
+                ));
+            }
         }
         self.rows += 1;
         if self.block.times.len() >= BLOCK_ROWS {
@@ -631,12 +944,46 @@ impl Observer for RunTrace {
         Ok(())
     }
 
-    fn observe_final(&mut self) -> anyhow::Result<()> {
+    fn observe_final(&mut self, road: &dyn Road) -> anyhow::Result<()> {
         if self.layout.is_some() {
             self.hand_over()?;
+            self.log_road(road)?;
         }
         Ok(())
     }
+}
+
+/// Scale of the tyre force arrows: newtons per metre of arrow (a 4 kN wheel load is 0.8 m).
+pub const ARROW_N_PER_M: f64 = 5000.0;
+
+/// Static series styling and CSV provenance of one plot entity.
+fn log_series_meta(
+    rec: &RecordingStream,
+    entity: &str,
+    names: &[String],
+    color: rerun::Color,
+    csv_columns: &[String],
+    csv_scales: &[f64],
+) -> anyhow::Result<()> {
+    rec.log_static(
+        entity,
+        &rerun::SeriesLines::new()
+            .with_names(names.iter().map(String::as_str))
+            .with_colors(std::iter::repeat_n(color, names.len())),
+    )?;
+    rec.log_static(
+        entity,
+        &rerun::AnyValues::default()
+            .with_component::<rerun::components::Text>(
+                "vsasim.csv_columns",
+                csv_columns.iter().map(String::as_str),
+            )
+            .with_component::<rerun::components::Scalar>(
+                "vsasim.csv_scale",
+                csv_scales.iter().copied(),
+            ),
+    )?;
+    Ok(())
 }
 
 fn pose32(p: &rapier3d_f64::math::Pose) -> ([f32; 3], [f32; 4]) {
@@ -648,31 +995,6 @@ fn pose32(p: &rapier3d_f64::math::Pose) -> ([f32; 3], [f32; 4]) {
     )
 }
 
-/// Plot entities of each corner and the names of their series (none: one series). Signals
-/// of one unit that are read together share an entity: every entity costs a row id and a
-/// time stamp per row in the recording, which dominate its size at full rate.
-const CORNER_SERIES: [(&str, &[&str]); 8] = [
-    ("damper/position_mm", &[]),
-    ("damper/velocity_m_s", &[]),
-    ("damper/force_n", &[]),
-    ("damper/bypass_open_fraction", &[]),
-    ("damper/chamber_pressure_mpa", &["rebound", "compression"]),
-    ("tire/force_n", &["fx", "fy", "fz"]),
-    ("tire/slip_ratio", &[]),
-    ("tire/slip_angle_deg", &[]),
-];
-
-/// Plot entities of the chassis, seat and driver (body-frame accelerations, kinematic).
-const CHASSIS_SERIES: [(&str, &[&str]); 7] = [
-    ("chassis/accel_m_s2", &["x", "y", "z"]),
-    ("chassis/attitude_deg", &["roll", "pitch"]),
-    ("chassis/yaw_deg", &[]),
-    ("chassis/yaw_rate_deg_s", &[]),
-    ("chassis/speed_m_s", &[]),
-    ("seat/az_m_s2", &[]),
-    ("driver/steering_wheel_deg", &[]),
-];
-
 fn color(rgba: Option<[f64; 4]>) -> rerun::Color {
     let c = rgba.unwrap_or([0.6, 0.6, 0.6, 1.0]);
     rerun::Color::from_unmultiplied_rgba(
@@ -683,55 +1005,6 @@ fn color(rgba: Option<[f64; 4]>) -> rerun::Color {
     )
 }
 
-fn blueprint(corners: &[String], scene_origin: &str) -> rerun::blueprint::Blueprint {
-    use rerun::blueprint::{
-        ContainerLike, Grid, Horizontal, Spatial3DView, TimeSeriesView, Vertical,
-    };
-    let mut plots: Vec<ContainerLike> = Vec::new();
-    for c in corners {
-        plots.push(
-            TimeSeriesView::new(format!("{c} piston vs groove span [mm]"))
-                .with_origin(format!("plots/{c}/damper"))
-                .with_contents([
-                    format!("+ plots/{c}/damper/position_mm/**"),
-                    format!("+ plots/{c}/damper/groove_span/**"),
-                ])
-                .into(),
-        );
-        plots.push(
-            TimeSeriesView::new(format!("{c} damper force [N]"))
-                .with_origin(format!("plots/{c}/damper/force_n"))
-                .into(),
-        );
-        plots.push(
-            TimeSeriesView::new(format!("{c} tyre forces fx, fy, fz (load) [N]"))
-                .with_origin(format!("plots/{c}/tire/force_n"))
-                .into(),
-        );
-    }
-    let chassis: Vec<ContainerLike> = vec![
-        TimeSeriesView::new("roll and pitch [deg]")
-            .with_origin("plots/chassis/attitude_deg")
-            .into(),
-        TimeSeriesView::new("seat vertical acceleration [m/s²]")
-            .with_origin("plots/seat/az_m_s2")
-            .into(),
-        TimeSeriesView::new("chassis acceleration x, y, z [m/s²]")
-            .with_origin("plots/chassis/accel_m_s2")
-            .into(),
-    ];
-    rerun::blueprint::Blueprint::new(Horizontal::new([
-        Vertical::new([
-            Spatial3DView::new("vehicle")
-                .with_origin(scene_origin)
-                .into(),
-            Grid::new(chassis).into(),
-        ])
-        .into(),
-        Grid::new(plots).into(),
-    ]))
-}
-
 /// Where a stream goes.
 #[derive(Debug, Clone, PartialEq)]
 enum Sink {
@@ -739,6 +1012,33 @@ enum Sink {
     File,
     /// A viewer (`--spawn` or `--connect URL`), named as the flag.
     Viewer(String),
+}
+
+/// Can a TCP connection be opened to the viewer at gRPC `url` (2 s per address)? The SDK's
+/// gRPC sink queues messages until it connects and blocks the logging thread, and at exit
+/// the process, once its queue is full: an unreachable viewer is reported and skipped
+/// instead. A viewer that goes away during the run is not detected.
+fn viewer_reachable(url: &str) -> anyhow::Result<bool> {
+    use std::net::ToSocketAddrs;
+    let authority = url
+        .split_once("://")
+        .map_or(url, |(_, rest)| rest)
+        .split('/')
+        .next()
+        .unwrap_or_default();
+    let addrs: Vec<std::net::SocketAddr> = match authority.to_socket_addrs() {
+        Ok(a) => a.collect(),
+        Err(e) => anyhow::bail!("--connect {url}: cannot resolve `{authority}`: {e}"),
+    };
+    let ok = addrs.iter().any(|a| {
+        std::net::TcpStream::connect_timeout(a, std::time::Duration::from_secs(2)).is_ok()
+    });
+    if !ok {
+        eprintln!(
+            "warning: --connect {url}: no viewer answers at {authority}; not streaming (the run's files are written all the same)"
+        );
+    }
+    Ok(ok)
 }
 
 fn streams(
@@ -764,7 +1064,9 @@ fn streams(
             anyhow::anyhow!("--spawn: could not start the Rerun viewer ({e}). Install one of the matching version, e.g. `pip install rerun-sdk==0.36.*` (it provides the `rerun` command), or use --rrd FILE and open it later")
         })?));
     }
-    if let Some(url) = &target.connect {
+    if let Some(url) = &target.connect
+        && viewer_reachable(url)?
+    {
         out.push((
             Sink::Viewer(format!("--connect {url}")),
             b().connect_grpc_opts(url.clone())
@@ -775,4 +1077,83 @@ fn streams(
         r.set_log_time_enabled(false);
     }
     Ok(out)
+}
+
+/// Per plot quantity (its path under `plots/`), the smallest and largest value of each
+/// series over a run.
+pub type SeriesRanges = std::collections::BTreeMap<String, Vec<(f64, f64)>>;
+
+/// Merge the ranges of another run into `into`.
+pub fn merge_ranges(into: &mut SeriesRanges, other: &SeriesRanges) {
+    for (k, v) in other {
+        let e = into
+            .entry(k.clone())
+            .or_insert_with(|| vec![(f64::INFINITY, f64::NEG_INFINITY); v.len()]);
+        for (a, b) in e.iter_mut().zip(v) {
+            *a = (a.0.min(b.0), a.1.max(b.1));
+        }
+    }
+}
+
+/// Sideways offset of run `index`'s scene in a recording, m (cars side by side, 5 m apart).
+pub fn run_offset_y_m(index: usize) -> f32 {
+    5.0 * index as f32
+}
+
+/// The recording properties of a run or comparison.
+pub fn recording_properties(
+    scenario: &crate::sim::Scenario,
+    dampers: &[String],
+) -> Vec<(&'static str, String)> {
+    vec![
+        ("scenario", scenario.name.clone()),
+        ("scenario_file", scenario.path.display().to_string()),
+        ("description", scenario.description.clone()),
+        ("vehicle", scenario.vehicle.display().to_string()),
+        ("road", scenario.road.display().to_string()),
+        ("dampers", dampers.join(", ")),
+        ("duration_s", format!("{}", scenario.duration_s)),
+        ("dt_s", format!("{}", scenario.dt_s)),
+        ("vsasim_version", env!("CARGO_PKG_VERSION").to_string()),
+        ("git_hash", env!("VSASIM_GIT_HASH").to_string()),
+    ]
+}
+
+impl LayoutSpec {
+    /// The layout of these runs (one run, or a comparison in run order), with the text at
+    /// entity `summary` beside the scene.
+    pub fn for_runs(setups: &[&crate::sim::RunSetup], summary: &str) -> Self {
+        let corners = setups
+            .first()
+            .map(|s| {
+                s.vehicle
+                    .corners
+                    .iter()
+                    .map(|c| c.id.as_str().to_string())
+                    .collect()
+            })
+            .unwrap_or_default();
+        Self {
+            runs: setups.iter().map(|s| s.damper_name.clone()).collect(),
+            corners,
+            groove_run: setups
+                .iter()
+                .find(|s| s.dampers.iter().any(|d| d.bypass_span_m().is_some()))
+                .map(|s| s.damper_name.clone()),
+            duration_s: setups.first().map_or(0.0, |s| s.scenario.duration_s),
+            summary: summary.to_string(),
+            offsets_y_m: (0..setups.len()).map(run_offset_y_m).collect(),
+            groove_spans_mm: setups
+                .iter()
+                .find(|s| s.dampers.iter().any(|d| d.bypass_span_m().is_some()))
+                .map(|s| {
+                    s.dampers
+                        .iter()
+                        .map(|d| d.bypass_span_m().map(|(a, b)| (a * 1e3, b * 1e3)))
+                        .collect()
+                })
+                .unwrap_or_default(),
+            ranges: SeriesRanges::new(),
+        }
+    }
 }

@@ -1,0 +1,399 @@
+//! The layout a reviewer opens: the 3-D scene following the car and the metrics on the
+//! left; on the right, tabs of a few large plots each (overview, one per corner, damper
+//! internals, tyres, handling). Every plot shows one quantity, each run in its colour and
+//! named by the run; per-corner plots pick their corner's series out of the corner-grouped
+//! entities with per-view overrides (the other corners' series transparent and unnamed).
+
+use rerun::external::re_sdk_types::blueprint::archetypes as bp;
+use rerun::external::re_sdk_types::blueprint::components as bpc;
+use rerun::external::re_sdk_types::datatypes;
+
+use super::blueprint::{Container, Kind, Node, View};
+use super::{CHASSIS, DAMPER, Group, TIRE, plot_entity, run_color, scene_root};
+
+/// What the layout is built from.
+#[derive(Debug, Clone)]
+pub struct LayoutSpec {
+    /// Run names, in run (colour) order.
+    pub runs: Vec<String>,
+    /// Corner ids, in the order of the corner series.
+    pub corners: Vec<String>,
+    /// A run that recorded the groove span (a position-sensitive damper), if any.
+    pub groove_run: Option<String>,
+    /// Duration of the runs, s.
+    pub duration_s: f64,
+    /// Entity of the text shown beside the scene (metrics, comparison table).
+    pub summary: String,
+    /// Sideways offset of each run's scene, m.
+    pub offsets_y_m: Vec<f32>,
+    /// Groove span of each corner's damper (of `groove_run`), mm.
+    pub groove_spans_mm: Vec<Option<(f64, f64)>>,
+    /// Value ranges of the series over the runs (empty before the runs: the viewer then
+    /// ranges the axes itself, over every series of an entity, including hidden ones).
+    pub ranges: super::SeriesRanges,
+}
+
+/// The axis range of series `series` of `path`, widened to include `extra`, with a margin.
+fn axis_range(
+    spec: &LayoutSpec,
+    path: &str,
+    series: usize,
+    extra: Option<(f64, f64)>,
+) -> Option<[f64; 2]> {
+    let (mut lo, mut hi) = spec.ranges.get(path)?.get(series).copied()?;
+    if let Some((a, b)) = extra {
+        lo = lo.min(a);
+        hi = hi.max(b);
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        return None;
+    }
+    let pad = (0.05 * (hi - lo))
+        .max(1e-3 * lo.abs().max(hi.abs()))
+        .max(1e-9);
+    Some([lo - pad, hi + pad])
+}
+
+/// Runs longer than this open with a trailing window of [`WINDOW_S`] instead of the whole
+/// run, s.
+pub const LONG_RUN_S: f64 = 20.0;
+/// The visible time window of a long run, s.
+pub const WINDOW_S: f64 = 10.0;
+
+/// Camera offset from the tracked car (behind, to the right, above), m.
+pub const CHASE_OFFSET_M: [f32; 3] = [-9.0, -8.0, 4.5];
+
+/// The entity the 3-D view's camera tracks (on the middle run's chassis) and the half
+/// extents of the box it spans, m: the chase distance is 1.5× the box's half diagonal.
+pub fn camera_target(spec: &LayoutSpec) -> (String, [f32; 3]) {
+    let mid = spec.runs.len().saturating_sub(1) / 2;
+    let scene = spec
+        .runs
+        .get(mid)
+        .map(|r| scene_root(r))
+        .unwrap_or_default();
+    let spread = spec.offsets_y_m.iter().fold(0.0f32, |a, &y| a.max(y)) / 2.0;
+    (
+        format!("{scene}/vehicle/chassis/camera_target"),
+        [4.0, 2.0 + spread, 1.5],
+    )
+}
+
+/// A time-series view of signal `signal` (of corner `corner`, for a per-corner group) of
+/// group `g`, for every run.
+fn plot(spec: &LayoutSpec, title: String, g: &Group, signal: &str, corner: usize) -> View {
+    plot_with(spec, title, g, signal, corner, None)
+}
+
+/// [`plot`], its axis range widened to include `extra`.
+fn plot_with(
+    spec: &LayoutSpec,
+    title: String,
+    g: &Group,
+    signal: &str,
+    corner: usize,
+    extra: Option<(f64, f64)>,
+) -> View {
+    let path = g.path;
+    let series = g.index(signal, corner, spec.corners.len());
+    let n = g.series(spec.corners.len());
+    let mut v = View::new("TimeSeries", title, format!("plots/{path}"));
+    if let Some(r) = axis_range(spec, path, series, extra) {
+        v = v.property("ScalarAxis", &bp::ScalarAxis::new().with_range(r));
+    }
+    v = v.property(
+        "PlotLegend",
+        &bp::PlotLegend::new()
+            .with_corner(bpc::Corner2D::RightTop)
+            .with_visible(true),
+    );
+    if spec.duration_s > LONG_RUN_S {
+        let ns = |s: f64| datatypes::TimeInt((s * 1e9) as i64);
+        v = v.property(
+            "TimeAxis",
+            &bp::TimeAxis::new().with_view_range(bpc::TimeRange(datatypes::TimeRange {
+                start: datatypes::TimeRangeBoundary::CursorRelative(ns(-WINDOW_S)),
+                end: datatypes::TimeRangeBoundary::CursorRelative(ns(0.0)),
+            })),
+        );
+    }
+    for (i, run) in spec.runs.iter().enumerate() {
+        let [r, g, b] = run_color(i);
+        let colors = (0..n).map(|k| {
+            if k == series {
+                rerun::Color::from_rgb(r, g, b)
+            } else {
+                rerun::Color::from_unmultiplied_rgba(0, 0, 0, 0)
+            }
+        });
+        let names = (0..n).map(|k| if k == series { run.as_str() } else { "" });
+        v = v.override_entity(
+            plot_entity(path, run),
+            rerun::blueprint::VisualizableArchetype::visualizer(
+                &rerun::SeriesLines::new()
+                    .with_colors(colors)
+                    .with_names(names)
+                    // Later runs wider, so that a run drawn over an identical one (the VSA
+                    // over passive_soft inside the grooves) leaves it visible at its edges.
+                    .with_widths(std::iter::repeat_n(1.0 + 0.75 * i as f32, n)),
+            ),
+        );
+    }
+    v
+}
+
+/// Piston position of corner `k` with the groove span drawn as two grey lines.
+fn piston(spec: &LayoutSpec, k: usize) -> View {
+    let c = &spec.corners[k];
+    let title = if spec.groove_run.is_some() {
+        format!("{c} piston position vs groove span [mm]")
+    } else {
+        format!("{c} piston position [mm]")
+    };
+    let span = spec.groove_spans_mm.get(k).copied().flatten();
+    let mut v = plot_with(spec, title, &DAMPER, "position_mm", k, span);
+    if let Some(g) = &spec.groove_run {
+        let e = plot_entity("groove_span_mm", g);
+        v = v
+            .contents(vec!["$origin/**".into(), format!("+ {e}")])
+            .override_entity(
+                e,
+                rerun::blueprint::VisualizableArchetype::visualizer(
+                    &rerun::SeriesLines::new()
+                        .with_colors((0..2 * spec.corners.len()).map(|i| {
+                            if i / 2 == k {
+                                rerun::Color::from_rgb(170, 170, 170)
+                            } else {
+                                rerun::Color::from_unmultiplied_rgba(0, 0, 0, 0)
+                            }
+                        }))
+                        .with_names(
+                            (0..2 * spec.corners.len())
+                                .map(|i| if i / 2 == k { "groove span" } else { "" }),
+                        ),
+                ),
+            );
+    }
+    v
+}
+
+fn grid(views: Vec<View>, columns: u32) -> Container {
+    Container::new(Kind::Grid, views.into_iter().map(Node::from).collect()).columns(columns)
+}
+
+/// The whole layout.
+pub fn layout(spec: &LayoutSpec) -> Node {
+    let first = 0;
+    // The first rear corner of a full car (fl, fr, rl, rr), else the first corner.
+    let rear = if spec.corners.len() >= 4 { 2 } else { 0 };
+    let corner = |k: usize| spec.corners[k].clone();
+    let mut tabs: Vec<Node> = Vec::new();
+    tabs.push(
+        grid(
+            vec![
+                plot(
+                    spec,
+                    "seat vertical acceleration [m/s²]".into(),
+                    &CHASSIS,
+                    "seat_az_m_s2",
+                    0,
+                ),
+                plot(spec, "roll angle [deg]".into(), &CHASSIS, "roll_deg", 0),
+                piston(spec, first),
+                plot(
+                    spec,
+                    format!("{} tyre load Fz [N]", corner(first)),
+                    &TIRE,
+                    "fz_n",
+                    first,
+                ),
+            ],
+            2,
+        )
+        .named("overview")
+        .into(),
+    );
+    if spec.corners.len() > 1 {
+        for k in 0..spec.corners.len() {
+            let c = corner(k);
+            tabs.push(
+                grid(
+                    vec![
+                        piston(spec, k),
+                        plot(
+                            spec,
+                            format!("{c} damper velocity [m/s]"),
+                            &DAMPER,
+                            "velocity_m_s",
+                            k,
+                        ),
+                        plot(spec, format!("{c} damper force [N]"), &DAMPER, "force_n", k),
+                        plot(spec, format!("{c} tyre load Fz [N]"), &TIRE, "fz_n", k),
+                    ],
+                    2,
+                )
+                .named(c)
+                .into(),
+            );
+        }
+    }
+    // Front-left and rear-left side by side, a row per signal.
+    let axle_corners: Vec<usize> = if rear != first {
+        vec![first, rear]
+    } else {
+        vec![first]
+    };
+    let axle_tab = |name: &str, rows: &[(&str, &Group, &str)]| -> Node {
+        let views = rows
+            .iter()
+            .flat_map(|&(title, g, signal)| {
+                axle_corners
+                    .iter()
+                    .map(move |&k| plot(spec, format!("{} {title}", corner(k)), g, signal, k))
+            })
+            .collect();
+        grid(views, axle_corners.len() as u32).named(name).into()
+    };
+    tabs.push(axle_tab(
+        "damper internals",
+        &[
+            (
+                "rebound chamber pressure [MPa]",
+                &DAMPER,
+                "rebound_pressure_mpa",
+            ),
+            (
+                "compression chamber pressure [MPa]",
+                &DAMPER,
+                "compression_pressure_mpa",
+            ),
+            ("bypass open fraction [-]", &DAMPER, "bypass_open_fraction"),
+        ],
+    ));
+    tabs.push(axle_tab(
+        "tyres",
+        &[
+            ("lateral force Fy [N]", &TIRE, "fy_n"),
+            ("slip angle [deg]", &TIRE, "slip_angle_deg"),
+            ("longitudinal force Fx [N]", &TIRE, "fx_n"),
+            ("slip ratio [-]", &TIRE, "slip_ratio"),
+        ],
+    ));
+    let handling = [
+        ("speed [m/s]", "speed_m_s"),
+        ("steering-wheel angle [deg]", "steering_wheel_deg"),
+        ("yaw rate [deg/s]", "yaw_rate_deg_s"),
+        ("lateral acceleration (body) [m/s²]", "ay_m_s2"),
+        ("roll angle [deg]", "roll_deg"),
+        ("pitch angle [deg]", "pitch_deg"),
+    ];
+    tabs.push(
+        grid(
+            handling
+                .iter()
+                .map(|&(title, signal)| plot(spec, title.into(), &CHASSIS, signal, 0))
+                .collect(),
+            2,
+        )
+        .named("handling")
+        .into(),
+    );
+    // The camera follows the middle run's car, so that every car of a comparison is in view.
+    let mid = spec.runs.len().saturating_sub(1) / 2;
+    let y = spec.offsets_y_m.get(mid).copied().unwrap_or(0.0);
+    let eye = bp::EyeControls3D::new()
+        .with_kind(bpc::Eye3DKind::Orbital)
+        .with_position([CHASE_OFFSET_M[0], y + CHASE_OFFSET_M[1], CHASE_OFFSET_M[2]])
+        .with_look_target([2.0, y, 0.3])
+        .with_eye_up([0.0, 0.0, 1.0])
+        .with_tracking_entity(camera_target(spec).0);
+    let view3d = View::new("3D", "vehicle (camera follows the car)", "/")
+        .contents(vec!["+ runs/**".into()])
+        .property("EyeControls3D", &eye);
+    let summary = View::new(
+        "TextDocument",
+        if spec.runs.len() > 1 {
+            "comparison"
+        } else {
+            "metrics"
+        },
+        spec.summary.clone(),
+    );
+    let left = Container::new(Kind::Vertical, vec![view3d.into(), summary.into()])
+        .shares(vec![0.62, 0.38]);
+    let right = Container::new(Kind::Tabs, tabs);
+    Container::new(Kind::Horizontal, vec![left.into(), right.into()])
+        .shares(vec![0.42, 0.58])
+        .into()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(corners: &[&str], runs: &[&str]) -> LayoutSpec {
+        LayoutSpec {
+            runs: runs.iter().map(|r| r.to_string()).collect(),
+            corners: corners.iter().map(|c| c.to_string()).collect(),
+            groove_run: Some(runs[0].to_string()),
+            duration_s: 30.0,
+            summary: "metrics/comparison".into(),
+            offsets_y_m: (0..runs.len()).map(super::super::run_offset_y_m).collect(),
+            groove_spans_mm: vec![Some((-17.0, 17.0)); corners.len()],
+            ranges: Default::default(),
+        }
+    }
+
+    fn count(n: &Node, class: &str) -> usize {
+        match n {
+            Node::View(v) => usize::from(v.class == class),
+            Node::Container(c) => c.children.iter().map(|ch| count(ch, class)).sum(),
+        }
+    }
+
+    #[test]
+    fn every_view_names_a_signal_of_its_group_for_one_and_four_corners() {
+        // Group::index panics on a signal a group does not have.
+        let full = layout(&spec(
+            &["fl", "fr", "rl", "rr"],
+            &["vsa", "passive_soft", "passive_hard"],
+        ));
+        let quarter = layout(&spec(&["qc"], &["vsa"]));
+        assert_eq!(count(&full, "3D"), 1);
+        assert_eq!(count(&full, "TextDocument"), 1);
+        // overview 4 + four corner tabs of 4 + internals 6 + tyres 8 + handling 6.
+        assert_eq!(count(&full, "TimeSeries"), 4 + 16 + 6 + 8 + 6);
+        // overview 4 + internals 3 + tyres 4 + handling 6; no per-corner tab.
+        assert_eq!(count(&quarter, "TimeSeries"), 4 + 3 + 4 + 6);
+    }
+
+    #[test]
+    fn a_view_shows_only_its_series_in_the_runs_colours() {
+        let s = spec(&["fl", "fr", "rl", "rr"], &["vsa", "passive_soft"]);
+        let v = plot(&s, "t".into(), &TIRE, "fy_n", 2);
+        assert_eq!(v.overrides.len(), 2, "one override per run");
+        // fy of rl: signal 2 of the tyre group, corner 2 of 4.
+        assert_eq!(TIRE.index("fy_n", 2, 4), 10);
+        assert_eq!(
+            CHASSIS.index("speed_m_s", 3, 4),
+            8,
+            "chassis signals are not per corner"
+        );
+    }
+
+    #[test]
+    fn axis_ranges_come_from_the_data_with_a_margin_and_include_the_groove() {
+        let mut s = spec(&["fl"], &["vsa"]);
+        s.ranges
+            .insert("damper".into(), vec![(-5.0, 25.0); DAMPER.series(1)]);
+        let r = axis_range(&s, "damper", 0, Some((-17.0, 17.0))).unwrap();
+        assert!(
+            (r[0] - (-17.0 - 2.1)).abs() < 1e-9 && (r[1] - (25.0 + 2.1)).abs() < 1e-9,
+            "{r:?}"
+        );
+        assert!(
+            axis_range(&s, "tire", 0, None).is_none(),
+            "no data, no range"
+        );
+    }
+}
