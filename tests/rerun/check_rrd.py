@@ -1,12 +1,23 @@
 """Check a vsasim recording with Rerun's own tools (the Python rerun-sdk of the same minor
-version as the Rust SDK): `rerun rrd verify`, then a read-back of time series compared with
-the run's timeseries.csv.
+version as the Rust SDK):
 
-usage: check_rrd.py RECORDING.rrd TIMESERIES.csv ENTITY[:INSTANCE]=CSV_COLUMN[*SCALE] ...
+1. `rerun rrd verify`;
+2. the recording's name and properties (scenario, dampers, vehicle, road, vsasim version,
+   git hash);
+3. the active blueprint: a 3-D view whose camera tracks a car, tabs named overview, damper
+   internals, tyres, handling (and one per corner of a full car), a text view of the
+   metrics, time-series views with titles, axis ranges and legends, and collapsed side
+   panels; every entity a view overrides exists in the recording;
+4. every plotted series equals the run's timeseries.csv: each plot entity names, in its
+   static `vsasim.csv_columns` / `vsasim.csv_scale`, the CSV column of each of its series;
+   they must agree to the last bits of an f64.
 
-ENTITY is a plot entity (e.g. /plots/fl/damper/force_n); INSTANCE picks one series of an
-entity that holds several (e.g. /plots/fl/tire/force_n:2 is fz); SCALE multiplies the CSV
-column first (e.g. *1e-6 for pressures logged in MPa).
+usage: check_rrd.py RECORDING.rrd TIMESERIES.csv|- [RUN]
+
+TIMESERIES.csv "-": no CSV (e.g. a `compare` recording): steps 1–3 only.
+
+RUN: the damper name of the run whose CSV it is (default: every plotted entity, for a
+recording of one run).
 """
 import csv
 import os
@@ -16,48 +27,151 @@ import sys
 import numpy as np
 import rerun as rr
 
-rrd, csv_path, *pairs = sys.argv[1:]
-assert pairs, __doc__
+rrd, csv_path, *rest = sys.argv[1:]
+run = rest[0] if rest else None
 rerun_cli = os.path.join(os.path.dirname(sys.executable), "rerun")
 subprocess.run([rerun_cli, "rrd", "verify", rrd], check=True)
 
-chunks = [c for c in rr.experimental.RrdReader(rrd).stream().to_chunks() if not c.is_static]
+reader = rr.experimental.RrdReader(rrd)
+chunks = list(reader.stream().to_chunks())
+
+
+def columns(chunk):
+    """Component columns of a chunk by their short name (after the last ':')."""
+    rb = chunk.to_record_batch()
+    return {n.split(":")[-1]: rb.column(i) for i, n in enumerate(rb.schema.names)}
+
+
+# --- 2. name and properties -------------------------------------------------------------
+props = {}
+name = None
+for c in chunks:
+    if c.entity_path == "/__properties/vsasim":
+        for k, col in columns(c).items():
+            if "RowId" not in k:
+                props[k] = col.to_pylist()[-1][0]
+    if c.entity_path == "/__properties":
+        cols = columns(c)
+        if "name" in cols:
+            name = cols["name"].to_pylist()[-1][0]
+assert name, "the recording has no name"
+for key in ["scenario", "dampers", "vehicle", "road", "vsasim_version", "git_hash"]:
+    assert props.get(key), f"recording property vsasim.{key} missing ({sorted(props)})"
+print(f"recording name: {name!r}; properties: " + ", ".join(f"{k}={props[k]}" for k in sorted(props)))
+
+# --- 3. the active (last) blueprint -----------------------------------------------------
+blueprints = reader.blueprints()
+assert blueprints, "no blueprint in the recording"
+
+
+def sequence(entry):
+    """The number vsasim puts in a blueprint's store id (vsasim-blueprint-N-UUID)."""
+    parts = entry.recording_id.split("-")
+    assert parts[:2] == ["vsasim", "blueprint"], f"not a vsasim blueprint: {entry.recording_id}"
+    return int(parts[2])
+
+
+# The viewer activates the blueprint it receives last: the highest number.
+blueprints.sort(key=sequence)
+bp = {}
+for c in reader.stream(store=blueprints[-1]).to_chunks():
+    cols = columns(c)
+    entry = bp.setdefault(c.entity_path, {})
+    for k, col in cols.items():
+        if "RowId" in k or k in ("blueprint", "log_time"):
+            continue
+        entry[k] = col.to_pylist()[-1]
+views = {p: e for p, e in bp.items() if "class_identifier" in e}
+by_class = {}
+for p, e in views.items():
+    by_class.setdefault(e["class_identifier"][0], []).append((p, e))
+assert "3D" in by_class, "no 3-D view"
+view3d = by_class["3D"][0][0]
+eye = bp.get(f"{view3d}/EyeControls3D", {})
+tracked = (eye.get("tracking_entity") or [""])[0]
+assert tracked.endswith("/camera_target"), f"the 3-D camera tracks nothing ({eye})"
+assert eye.get("position") and eye.get("look_target"), "the 3-D camera has no chase position"
+assert "TextDocument" in by_class, "no text view of the metrics"
+series_views = by_class.get("TimeSeries", [])
+assert len(series_views) >= 10, f"only {len(series_views)} time-series views"
+for p, e in series_views:
+    assert e.get("display_name", [""])[0], f"untitled view {p}"
+    assert bp.get(f"{p}/PlotLegend"), f"view {e['display_name']} has no legend setting"
+ranged = [p for p, _ in series_views if bp.get(f"{p}/ScalarAxis", {}).get("range")]
+assert len(ranged) == len(series_views), f"{len(series_views) - len(ranged)} plots have no axis range"
+containers = {p: e for p, e in bp.items() if p.startswith("/container/")}
+tabs = [e for e in containers.values() if e.get("container_kind") == [1] or e.get("container_kind") == 1]
+assert tabs, "no tab container"
+tab_names = []
+for child in tabs[0].get("contents", []):
+    child_entry = bp.get("/" + child.lstrip("/"), {})
+    tab_names.append((child_entry.get("display_name") or [""])[0])
+for t in ["overview", "damper internals", "tyres", "handling"]:
+    assert t in tab_names, f"tab {t!r} missing ({tab_names})"
+for panel in ["/blueprint_panel", "/selection_panel", "/time_panel"]:
+    assert bp.get(panel, {}).get("state"), f"{panel} state not set"
+entities = {c.entity_path for c in chunks}
+for p in bp:
+    if "/ViewContents/overrides/" in p and p.endswith("/visualizers"):
+        target = p.split("/ViewContents/overrides")[1].rsplit("/visualizers", 1)[0]
+        assert target in entities, f"a view overrides {target}, which the recording lacks"
+print(
+    f"blueprint: 3-D camera tracks {tracked}; tabs {tab_names}; "
+    f"{len(series_views)} plots, all with axis ranges and legends"
+)
+
+# --- 4. every plotted series equals the CSV ---------------------------------------------
+if csv_path == "-":
+    print("rrd verify passed; name, properties and blueprint as expected (no CSV given)")
+    sys.exit(0)
 with open(csv_path) as f:
     rows = list(csv.DictReader(f))
 t_csv = np.array([float(r["time_s"]) for r in rows])
+meta = {}
+for c in chunks:
+    if c.is_static:
+        cols = columns(c)
+        if "vsasim.csv_columns" in cols:
+            meta[c.entity_path] = (
+                cols["vsasim.csv_columns"].to_pylist()[-1],
+                cols["vsasim.csv_scale"].to_pylist()[-1],
+            )
+if run is not None:
+    meta = {e: m for e, m in meta.items() if e.endswith("/" + run)}
+assert meta, "no plotted entity names its CSV columns"
 
 
-def series(entity, instance):
-    """Times and values of one series of `entity`, from Rerun's own reader."""
-    mine = [c for c in chunks if c.entity_path == entity]
-    assert mine, f"no chunks for {entity}"
+def series(entity):
+    """Times and values (rows × series) of `entity`, from Rerun's own reader."""
     t_list, v_list = [], []
-    for c in mine:
-        rb = c.to_record_batch()
-        names = rb.schema.names
-        tcol = [n for n in names if n.endswith("sim_time")]
-        vcol = [n for n in names if "scalar" in n.lower()]
-        assert tcol and vcol, f"columns {names}"
-        times = rb.column(names.index(tcol[0])).to_pylist()
-        values = rb.column(names.index(vcol[0])).to_pylist()
-        for t, v in zip(times, values):
+    for c in chunks:
+        if c.entity_path != entity or c.is_static:
+            continue
+        cols = columns(c)
+        tcol = [k for k in cols if k.endswith("sim_time")]
+        assert tcol and "scalars" in cols, f"{entity}: columns {list(cols)}"
+        for t, v in zip(cols[tcol[0]].to_pylist(), cols["scalars"].to_pylist()):
             t_list.append(t.total_seconds() if hasattr(t, "total_seconds") else t / 1e9)
-            v_list.append(v[instance] if isinstance(v, (list, tuple)) else v)
-    order = np.argsort(t_list)
+            v_list.append(v)
+    order = np.argsort(t_list, kind="stable")
     return np.array(t_list)[order], np.array(v_list, dtype=float)[order]
 
 
-for pair in pairs:
-    target, column = pair.split("=", 1)
-    entity, _, instance = target.partition(":")
-    column, _, scale = column.partition("*")
-    t_rrd, v_rrd = series(entity, int(instance or 0))
-    v_csv = np.array([float(r[column]) for r in rows]) * float(scale or 1.0)
+checked = 0
+for entity, (csv_columns, scales) in sorted(meta.items()):
+    assert len(scales) == len(csv_columns), f"{entity}: {len(scales)} scales for {len(csv_columns)} columns"
+    t_rrd, v_rrd = series(entity)
+    assert v_rrd.ndim == 2 and v_rrd.shape[1] == len(csv_columns), f"{entity}: shape {v_rrd.shape}"
     idx = np.clip(np.searchsorted(t_rrd, t_csv - 1e-9), 0, len(t_rrd) - 1)
     mask = np.abs(t_rrd[idx] - t_csv) < 1e-6
     assert mask.sum() > 0.9 * len(t_csv), f"{entity}: only {mask.sum()} of {len(t_csv)} CSV times found"
-    err = np.max(np.abs(v_rrd[idx][mask] - v_csv[mask]))
-    ref = np.max(np.abs(v_csv))
-    assert err <= 1e-9 * ref + 1e-9, f"{entity}: recording and CSV differ by {err} (scale {ref})"
-    print(f"{target}: {mask.sum()} samples equal to {column} in {csv_path} (max difference {err:.3g})")
-print("rrd verify passed; every series read back equals the CSV")
+    for i, column in enumerate(csv_columns):
+        v_csv = np.array([float(r[column]) for r in rows]) * scales[i]
+        err = np.abs(v_rrd[idx, i][mask] - v_csv[mask])
+        # The CSV prints shortest round-trip f64; the recording holds f64 (a unit scale
+        # such as 1e3 rounds once).
+        tol = 1e-12 * np.abs(v_csv[mask]) + 1e-12 * np.max(np.abs(v_csv)) + 1e-15
+        assert np.all(err <= tol), f"{entity}[{i}] vs {column}: max difference {err.max():.3g}"
+        checked += 1
+print(f"{checked} series in {len(meta)} entities equal {csv_path}")
+print("rrd verify passed; name, properties and blueprint as expected; every series read back equals the CSV")
