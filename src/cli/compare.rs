@@ -139,7 +139,7 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
             &format!("{} — {}", scenario.name, names.join(" vs ")),
             &crate::telemetry::recording_properties(&scenario, &names),
         )?;
-        r.send_blueprint(&layout)?;
+        r.send_blueprint(&layout, false)?;
         Some(r)
     } else {
         None
@@ -287,7 +287,7 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
             crate::telemetry::merge_ranges(&mut layout.ranges, &run.ranges);
         }
         // The layout again, now with axis ranges from the data (replaces the first one).
-        r.send_blueprint(&layout)?;
+        r.send_blueprint(&layout, true)?;
         r.log_text("metrics/comparison", &md)?;
         r.flush()?;
     }

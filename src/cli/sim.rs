@@ -124,7 +124,7 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
             &[&setup],
             &format!("metrics/{}", setup.damper_name),
         );
-        rec.send_blueprint(&spec)?;
+        rec.send_blueprint(&spec, false)?;
         layout = Some(spec);
         Some(crate::telemetry::RunTrace::new(
             setup.damper_name.clone(),
@@ -149,7 +149,7 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
         // and the metrics view: the headline figures, then all of metrics.json.
         if let (Some(rec), Some(mut spec)) = (&recorder, layout) {
             spec.ranges = ranges;
-            rec.send_blueprint(&spec)?;
+            rec.send_blueprint(&spec, true)?;
             let mut md = format!(
                 "# {} — {}\n\n{}\n\n| metric | value |\n|---|---:|\n",
                 setup.scenario.name, setup.damper_name, setup.scenario.description

@@ -28,6 +28,8 @@ pub struct LayoutSpec {
     pub offsets_y_m: Vec<f32>,
     /// Groove span of each corner's damper (of `groove_run`), mm.
     pub groove_spans_mm: Vec<Option<(f64, f64)>>,
+    /// The chassis link (its body's entity is `runs/<run>/vehicle/<link>`).
+    pub chassis_link: String,
     /// Value ranges of the series over the runs (empty before the runs: the viewer then
     /// ranges the axes itself, over every series of an entity, including hidden ones).
     pub ranges: super::SeriesRanges,
@@ -36,11 +38,11 @@ pub struct LayoutSpec {
 /// The axis range of series `series` of `path`, widened to include `extra`, with a margin.
 fn axis_range(
     spec: &LayoutSpec,
-    path: &str,
+    g: &Group,
     series: usize,
     extra: Option<(f64, f64)>,
 ) -> Option<[f64; 2]> {
-    let (mut lo, mut hi) = spec.ranges.get(path)?.get(series).copied()?;
+    let (mut lo, mut hi) = spec.ranges.get(g.path)?.get(series).copied()?;
     if let Some((a, b)) = extra {
         lo = lo.min(a);
         hi = hi.max(b);
@@ -48,6 +50,10 @@ fn axis_range(
     if !(lo.is_finite() && hi.is_finite()) {
         return None;
     }
+    // At least the signal's smallest span, centred on the data.
+    let widen = (g.min_span(series, spec.corners.len()) - (hi - lo)).max(0.0) / 2.0;
+    lo -= widen;
+    hi += widen;
     let pad = (0.05 * (hi - lo))
         .max(1e-3 * lo.abs().max(hi.abs()))
         .max(1e-9);
@@ -65,17 +71,25 @@ pub const CHASE_OFFSET_M: [f32; 3] = [-9.0, -8.0, 4.5];
 
 /// The entity the 3-D view's camera tracks (on the middle run's chassis) and the half
 /// extents of the box it spans, m: the chase distance is 1.5× the box's half diagonal.
-pub fn camera_target(spec: &LayoutSpec) -> (String, [f32; 3]) {
+pub fn camera_target(spec: &LayoutSpec) -> (String, [[f32; 3]; 2]) {
     let mid = spec.runs.len().saturating_sub(1) / 2;
     let scene = spec
         .runs
         .get(mid)
         .map(|r| scene_root(r))
         .unwrap_or_default();
-    let spread = spec.offsets_y_m.iter().fold(0.0f32, |a, &y| a.max(y)) / 2.0;
+    // The box spans every car (offset sideways in the tracked car's frame), so that its
+    // centre, which the camera looks at, is the middle of the row of cars.
+    let y_mid = spec.offsets_y_m.get(mid).copied().unwrap_or(0.0);
+    let (lo, hi) = spec
+        .offsets_y_m
+        .iter()
+        .fold((0.0f32, 0.0f32), |(a, b), &y| {
+            (a.min(y - y_mid), b.max(y - y_mid))
+        });
     (
-        format!("{scene}/vehicle/chassis/camera_target"),
-        [4.0, 2.0 + spread, 1.5],
+        format!("{scene}/vehicle/{}/camera_target", spec.chassis_link),
+        [[-4.0, lo - 2.0, -1.5], [4.0, hi + 2.0, 1.5]],
     )
 }
 
@@ -98,7 +112,7 @@ fn plot_with(
     let series = g.index(signal, corner, spec.corners.len());
     let n = g.series(spec.corners.len());
     let mut v = View::new("TimeSeries", title, format!("plots/{path}"));
-    if let Some(r) = axis_range(spec, path, series, extra) {
+    if let Some(r) = axis_range(spec, g, series, extra) {
         v = v.property("ScalarAxis", &bp::ScalarAxis::new().with_range(r));
     }
     v = v.property(
@@ -133,8 +147,9 @@ fn plot_with(
                 &rerun::SeriesLines::new()
                     .with_colors(colors)
                     .with_names(names)
-                    // Later runs wider, so that a run drawn over an identical one (the VSA
-                    // over passive_soft inside the grooves) leaves it visible at its edges.
+                    // Runs of different widths (the first narrowest), so that a run drawn
+                    // over a nearly identical one (the VSA and passive_soft inside the
+                    // grooves) leaves the other visible at its edges.
                     .with_widths(std::iter::repeat_n(1.0 + 0.75 * i as f32, n)),
             ),
         );
@@ -220,6 +235,7 @@ pub fn layout(spec: &LayoutSpec) -> Node {
                 grid(
                     vec![
                         piston(spec, k),
+                        plot(spec, format!("{c} damper force [N]"), &DAMPER, "force_n", k),
                         plot(
                             spec,
                             format!("{c} damper velocity [m/s]"),
@@ -227,8 +243,15 @@ pub fn layout(spec: &LayoutSpec) -> Node {
                             "velocity_m_s",
                             k,
                         ),
-                        plot(spec, format!("{c} damper force [N]"), &DAMPER, "force_n", k),
+                        plot(
+                            spec,
+                            format!("{c} bypass open fraction [-]"),
+                            &DAMPER,
+                            "bypass_open_fraction",
+                            k,
+                        ),
                         plot(spec, format!("{c} tyre load Fz [N]"), &TIRE, "fz_n", k),
+                        plot(spec, format!("{c} lateral force Fy [N]"), &TIRE, "fy_n", k),
                     ],
                     2,
                 )
@@ -340,6 +363,7 @@ mod tests {
             summary: "metrics/comparison".into(),
             offsets_y_m: (0..runs.len()).map(super::super::run_offset_y_m).collect(),
             groove_spans_mm: vec![Some((-17.0, 17.0)); corners.len()],
+            chassis_link: "chassis".into(),
             ranges: Default::default(),
         }
     }
@@ -361,8 +385,8 @@ mod tests {
         let quarter = layout(&spec(&["qc"], &["vsa"]));
         assert_eq!(count(&full, "3D"), 1);
         assert_eq!(count(&full, "TextDocument"), 1);
-        // overview 4 + four corner tabs of 4 + internals 6 + tyres 8 + handling 6.
-        assert_eq!(count(&full, "TimeSeries"), 4 + 16 + 6 + 8 + 6);
+        // overview 4 + four corner tabs of 6 + internals 6 + tyres 8 + handling 6.
+        assert_eq!(count(&full, "TimeSeries"), 4 + 24 + 6 + 8 + 6);
         // overview 4 + internals 3 + tyres 4 + handling 6; no per-corner tab.
         assert_eq!(count(&quarter, "TimeSeries"), 4 + 3 + 4 + 6);
     }
@@ -386,14 +410,20 @@ mod tests {
         let mut s = spec(&["fl"], &["vsa"]);
         s.ranges
             .insert("damper".into(), vec![(-5.0, 25.0); DAMPER.series(1)]);
-        let r = axis_range(&s, "damper", 0, Some((-17.0, 17.0))).unwrap();
+        let r = axis_range(&s, &DAMPER, 0, Some((-17.0, 17.0))).unwrap();
         assert!(
             (r[0] - (-17.0 - 2.1)).abs() < 1e-9 && (r[1] - (25.0 + 2.1)).abs() < 1e-9,
             "{r:?}"
         );
         assert!(
-            axis_range(&s, "tire", 0, None).is_none(),
+            axis_range(&s, &TIRE, 0, None).is_none(),
             "no data, no range"
         );
+        // Roll that barely moves gets the smallest roll span (0.2 deg), not 1e-5 deg.
+        s.ranges
+            .insert("chassis".into(), vec![(0.0, 1e-5); CHASSIS.series(1)]);
+        let roll = CHASSIS.index("roll_deg", 0, 1);
+        let r = axis_range(&s, &CHASSIS, roll, None).unwrap();
+        assert!(r[1] - r[0] >= 0.2, "{r:?}");
     }
 }

@@ -131,17 +131,22 @@ impl Recorder {
         })
     }
 
-    /// Send the layout (see [`layout`]).
-    pub fn send_blueprint(&self, spec: &LayoutSpec) -> anyhow::Result<()> {
+    /// Send the layout (see [`layout`]): the first one, before the runs (`last` false), to
+    /// live viewers only; the last one, with the data's axis ranges, to every sink. A
+    /// blueprint of ~50 views is some hundreds of kB, which a file need not hold twice.
+    pub fn send_blueprint(&self, spec: &LayoutSpec, last: bool) -> anyhow::Result<()> {
         let root = layout::layout(spec);
-        let (entity, half) = layout::camera_target(spec);
-        for rec in &self.streams {
+        let (entity, corners) = layout::camera_target(spec);
+        for (rec, sink) in self.streams.iter().zip(&self.sinks) {
+            if !last && *sink == Sink::File {
+                continue;
+            }
             // What the camera tracks: the viewer follows the centre of an entity's bounding
             // box and sets the chase distance from its size, so two invisible points on the
             // tracked car span the cars to keep in view.
             rec.log_static(
                 entity.as_str(),
-                &rerun::Points3D::new([[-half[0], -half[1], -half[2]], half])
+                &rerun::Points3D::new(corners)
                     .with_radii([0.0f32])
                     .with_colors([rerun::Color::from_unmultiplied_rgba(0, 0, 0, 0)]),
             )?;
@@ -209,10 +214,10 @@ impl Recorder {
 pub const RUN_COLORS: [[u8; 3]; 7] = [
     [230, 159, 0],
     [86, 180, 233],
-    [0, 158, 115],
     [204, 121, 167],
-    [0, 114, 178],
+    [0, 158, 115],
     [213, 94, 0],
+    [0, 114, 178],
     [240, 228, 66],
 ];
 
@@ -236,8 +241,10 @@ pub const SCENE_RATE_HZ: f64 = 100.0;
 pub(crate) struct Group {
     pub(crate) path: &'static str,
     /// Per signal: CSV column (`{c}` is the corner id, if per corner), scale from the CSV
-    /// column to the plotted unit, short name.
-    pub(crate) signals: &'static [(&'static str, f64, &'static str)],
+    /// column to the plotted unit, short name, and the smallest axis span a plot of it
+    /// gets (in the plotted unit), so that a signal that barely moves (roll on a straight
+    /// road) is not magnified into what looks like a response.
+    pub(crate) signals: &'static [(&'static str, f64, &'static str, f64)],
     pub(crate) per_corner: bool,
 }
 
@@ -245,6 +252,12 @@ impl Group {
     /// Number of series for `corners` corners.
     pub(crate) fn series(&self, corners: usize) -> usize {
         self.signals.len() * if self.per_corner { corners } else { 1 }
+    }
+
+    /// The smallest axis span of series `series` for `corners` corners.
+    pub(crate) fn min_span(&self, series: usize, corners: usize) -> f64 {
+        let per = if self.per_corner { corners.max(1) } else { 1 };
+        self.signals.get(series / per).map_or(0.0, |s| s.3)
     }
 
     /// Index of signal `name` (of corner `corner` for a per-corner group) among the series.
@@ -266,19 +279,21 @@ impl Group {
 pub(crate) const DAMPER: Group = Group {
     path: "damper",
     signals: &[
-        ("{c}_damper_position_m", 1e3, "position_mm"),
-        ("{c}_damper_velocity_m_s", 1.0, "velocity_m_s"),
-        ("{c}_damper_force_n", 1.0, "force_n"),
-        ("{c}_bypass_open_fraction", 1.0, "bypass_open_fraction"),
+        ("{c}_damper_position_m", 1e3, "position_mm", 5.0),
+        ("{c}_damper_velocity_m_s", 1.0, "velocity_m_s", 0.05),
+        ("{c}_damper_force_n", 1.0, "force_n", 100.0),
+        ("{c}_bypass_open_fraction", 1.0, "bypass_open_fraction", 0.2),
         (
             "{c}_rebound_chamber_pressure_pa",
             1e-6,
             "rebound_pressure_mpa",
+            0.2,
         ),
         (
             "{c}_compression_chamber_pressure_pa",
             1e-6,
             "compression_pressure_mpa",
+            0.2,
         ),
     ],
     per_corner: true,
@@ -288,11 +303,11 @@ pub(crate) const DAMPER: Group = Group {
 pub(crate) const TIRE: Group = Group {
     path: "tire",
     signals: &[
-        ("{c}_tire_fz_n", 1.0, "fz_n"),
-        ("{c}_tire_fx_n", 1.0, "fx_n"),
-        ("{c}_tire_fy_n", 1.0, "fy_n"),
-        ("{c}_slip_ratio", 1.0, "slip_ratio"),
-        ("{c}_slip_angle_deg", 1.0, "slip_angle_deg"),
+        ("{c}_tire_fz_n", 1.0, "fz_n", 200.0),
+        ("{c}_tire_fx_n", 1.0, "fx_n", 100.0),
+        ("{c}_tire_fy_n", 1.0, "fy_n", 100.0),
+        ("{c}_slip_ratio", 1.0, "slip_ratio", 0.01),
+        ("{c}_slip_angle_deg", 1.0, "slip_angle_deg", 0.2),
     ],
     per_corner: true,
 };
@@ -301,15 +316,15 @@ pub(crate) const TIRE: Group = Group {
 pub(crate) const CHASSIS: Group = Group {
     path: "chassis",
     signals: &[
-        ("ax_m_s2", 1.0, "ax_m_s2"),
-        ("ay_m_s2", 1.0, "ay_m_s2"),
-        ("az_m_s2", 1.0, "az_m_s2"),
-        ("seat_az_m_s2", 1.0, "seat_az_m_s2"),
-        ("roll_deg", 1.0, "roll_deg"),
-        ("pitch_deg", 1.0, "pitch_deg"),
-        ("steering_wheel_deg", 1.0, "steering_wheel_deg"),
-        ("yaw_rate_deg_s", 1.0, "yaw_rate_deg_s"),
-        ("vx_m_s", 1.0, "speed_m_s"),
+        ("ax_m_s2", 1.0, "ax_m_s2", 0.2),
+        ("ay_m_s2", 1.0, "ay_m_s2", 0.2),
+        ("az_m_s2", 1.0, "az_m_s2", 0.2),
+        ("seat_az_m_s2", 1.0, "seat_az_m_s2", 0.2),
+        ("roll_deg", 1.0, "roll_deg", 0.2),
+        ("pitch_deg", 1.0, "pitch_deg", 0.2),
+        ("steering_wheel_deg", 1.0, "steering_wheel_deg", 2.0),
+        ("yaw_rate_deg_s", 1.0, "yaw_rate_deg_s", 1.0),
+        ("vx_m_s", 1.0, "speed_m_s", 1.0),
     ],
     per_corner: false,
 };
@@ -549,7 +564,8 @@ impl RunTrace {
         Ok(out)
     }
 
-    /// The road surface around the driven path: a mesh strip ±[`ROAD_HALF_WIDTH_M`] wide,
+    /// The road surface around the driven path (and 10 m before, 30 m beyond it): a mesh
+    /// strip ±[`ROAD_HALF_WIDTH_M`] wide,
     /// sampled from the road itself (roughness and obstacles included), coloured by height.
     fn log_road(&self, road: &dyn Road) -> anyhow::Result<()> {
         if self.path.len() < 2 {
@@ -557,12 +573,21 @@ impl RunTrace {
         }
         // Stations at least 0.3 m apart (short obstacles stay visible), at most ~2500.
         let stride = self.path.len().div_ceil(2500).max(3);
-        let stations: Vec<[f64; 3]> = self
+        let driven: Vec<[f64; 3]> = self
             .path
             .iter()
             .step_by(stride)
             .chain(self.path.last())
             .copied()
+            .collect();
+        // And the road on: 10 m before the start and 30 m past the end, straight on.
+        let along = |p: [f64; 3], d: f64| [p[0] + d * p[2].cos(), p[1] + d * p[2].sin(), p[2]];
+        let (first, last) = (driven[0], driven[driven.len() - 1]);
+        let stations: Vec<[f64; 3]> = (1..=20)
+            .rev()
+            .map(|i| along(first, -0.5 * i as f64))
+            .chain(driven)
+            .chain((1..=60).map(|i| along(last, 0.5 * i as f64)))
             .collect();
         let n_lat = (2.0 * ROAD_HALF_WIDTH_M / 0.4).round() as usize + 1;
         let mut pos: Vec<[f32; 3]> = Vec::with_capacity(stations.len() * n_lat);
@@ -578,16 +603,41 @@ impl RunTrace {
                 pos.push([x as f32, y as f32, z as f32]);
             }
         }
-        // Colour: height relative to the strip's mean, ±3 standard deviations (at least
-        // ±5 mm) from blue (low) over grey to orange (high).
-        let mean = heights.iter().sum::<f64>() / heights.len() as f64;
-        let sd =
-            (heights.iter().map(|h| (h - mean).powi(2)).sum::<f64>() / heights.len() as f64).sqrt();
-        let span = (3.0 * sd).max(0.005);
-        let colors: Vec<rerun::Color> = heights
+        // Colour: height relative to the road's local level (the mean over ±10 m of path
+        // across the strip), ±3 standard deviations of that (at least ±5 mm), from blue
+        // (low) over grey to orange (high): roughness and obstacles show, the long
+        // undulation does not drown them.
+        let row_mean: Vec<f64> = heights
+            .chunks(n_lat)
+            .map(|r| r.iter().sum::<f64>() / r.len() as f64)
+            .collect();
+        let mut cum = vec![0.0; stations.len() + 1];
+        let mut s_m = vec![0.0; stations.len()];
+        for i in 0..stations.len() {
+            cum[i + 1] = cum[i] + row_mean[i];
+            if i > 0 {
+                let (a, b) = (stations[i - 1], stations[i]);
+                s_m[i] = s_m[i - 1] + (b[0] - a[0]).hypot(b[1] - a[1]);
+            }
+        }
+        let level: Vec<f64> = (0..stations.len())
+            .map(|i| {
+                let lo = s_m.partition_point(|&s| s < s_m[i] - 10.0);
+                let hi = s_m.partition_point(|&s| s <= s_m[i] + 10.0);
+                (cum[hi] - cum[lo]) / (hi - lo) as f64
+            })
+            .collect();
+        let dev: Vec<f64> = heights
             .iter()
-            .map(|h| {
-                let u = ((h - mean) / span).clamp(-1.0, 1.0);
+            .enumerate()
+            .map(|(k, h)| h - level[k / n_lat])
+            .collect();
+        let sd = (dev.iter().map(|d| d * d).sum::<f64>() / dev.len() as f64).sqrt();
+        let span = (3.0 * sd).max(0.005);
+        let colors: Vec<rerun::Color> = dev
+            .iter()
+            .map(|d| {
+                let u = (d / span).clamp(-1.0, 1.0);
                 let (lo, mid, hi) = (
                     [40.0, 90.0, 160.0],
                     [95.0, 95.0, 95.0],
@@ -706,8 +756,8 @@ impl Observer for RunTrace {
         };
         let [r, g, b] = self.color;
         let run_color = rerun::Color::from_rgb(r, g, b);
-        let mut labelled = false;
         for rec in &self.recorder.streams {
+            let mut labelled = false;
             rec.log_static(
                 scene_root(&self.name).as_str(),
                 &rerun::Transform3D::from_translation([0.0, self.offset_y, 0.0]),
@@ -760,8 +810,13 @@ impl Observer for RunTrace {
             rec.log_static(
                 format!("{}vehicle/tire_forces", layout.scene).as_str(),
                 &rerun::Arrows3D::update_fields()
-                    .with_colors([run_color])
-                    .with_radii([0.02]),
+                    // A light tint of the run's colour: visible against its car body.
+                    .with_colors([{
+                        let tint =
+                            |c: u8| u8::try_from((u16::from(c) + 3 * 255) / 4).unwrap_or(255);
+                        rerun::Color::from_rgb(tint(r), tint(g), tint(b))
+                    }])
+                    .with_radii([0.03]),
             )?;
             // Per plot entity: legend names, the run's colour, and which CSV column each
             // series is (tests/rerun/check_rrd.py checks every series against the CSV).
@@ -769,7 +824,7 @@ impl Observer for RunTrace {
                 let mut cols = Vec::new();
                 let mut scales = Vec::new();
                 let mut names = Vec::new();
-                for &(csv, scale, signal) in g.signals {
+                for &(csv, scale, signal, _) in g.signals {
                     let targets: Vec<Option<&String>> = if g.per_corner {
                         corners.iter().map(Some).collect()
                     } else {
@@ -1153,6 +1208,9 @@ impl LayoutSpec {
                         .collect()
                 })
                 .unwrap_or_default(),
+            chassis_link: setups
+                .first()
+                .map_or_else(|| "chassis".into(), |s| s.vehicle.chassis_link.clone()),
             ranges: SeriesRanges::new(),
         }
     }

@@ -4,10 +4,12 @@ version as the Rust SDK):
 1. `rerun rrd verify`;
 2. the recording's name and properties (scenario, dampers, vehicle, road, vsasim version,
    git hash);
-3. the active blueprint: a 3-D view whose camera tracks a car, tabs named overview, damper
-   internals, tyres, handling (and one per corner of a full car), a text view of the
-   metrics, time-series views with titles, axis ranges and legends, and collapsed side
-   panels; every entity a view overrides exists in the recording;
+3. the active blueprint: a 3-D view whose camera tracks an entity of the recording, tabs
+   named overview, damper internals, tyres, handling and one per corner of a full car, a
+   text view of an entity of the recording, time-series views with titles, axis ranges
+   and legends, each picking exactly one series of each run's entity (a plot titled with
+   a corner, that corner's), and collapsed side panels; every entity a view overrides
+   exists in the recording;
 4. every plotted series equals the run's timeseries.csv: each plot entity names, in its
    static `vsasim.csv_columns` / `vsasim.csv_scale`, the CSV column of each of its series;
    they must agree to the last bits of an f64.
@@ -42,6 +44,23 @@ def columns(chunk):
     return {n.split(":")[-1]: rb.column(i) for i, n in enumerate(rb.schema.names)}
 
 
+# Each plot entity's CSV column and scale per series.
+meta = {}
+for c in chunks:
+    if c.is_static:
+        cols = columns(c)
+        if "vsasim.csv_columns" in cols:
+            meta[c.entity_path] = (
+                cols["vsasim.csv_columns"].to_pylist()[-1],
+                cols["vsasim.csv_scale"].to_pylist()[-1],
+            )
+assert meta, "no plotted entity names its CSV columns"
+# The corner ids, from the damper group's columns (`<corner>_damper_position_m`, …).
+corners = sorted(
+    {col.split("_")[0] for e, (cols, _) in meta.items() if e.startswith("/plots/damper/") for col in cols}
+)
+
+
 # --- 2. name and properties -------------------------------------------------------------
 props = {}
 name = None
@@ -57,6 +76,7 @@ for c in chunks:
 assert name, "the recording has no name"
 for key in ["scenario", "dampers", "vehicle", "road", "vsasim_version", "git_hash"]:
     assert props.get(key), f"recording property vsasim.{key} missing ({sorted(props)})"
+assert props["git_hash"] != "unknown", "built outside a git checkout: no git hash"
 print(f"recording name: {name!r}; properties: " + ", ".join(f"{k}={props[k]}" for k in sorted(props)))
 
 # --- 3. the active (last) blueprint -----------------------------------------------------
@@ -106,11 +126,32 @@ tab_names = []
 for child in tabs[0].get("contents", []):
     child_entry = bp.get("/" + child.lstrip("/"), {})
     tab_names.append((child_entry.get("display_name") or [""])[0])
-for t in ["overview", "damper internals", "tyres", "handling"]:
+expected_tabs = ["overview", "damper internals", "tyres", "handling"] + (corners if len(corners) > 1 else [])
+for t in expected_tabs:
     assert t in tab_names, f"tab {t!r} missing ({tab_names})"
+entities = {c.entity_path for c in chunks}
+assert "/" + tracked.lstrip("/") in entities, f"the tracked entity {tracked} is not in the recording"
+for p, e in by_class["TextDocument"]:
+    origin = "/" + e["space_origin"][0].lstrip("/")
+    assert origin in entities, f"the text view shows {origin}, which the recording lacks"
+# Every plot picks exactly one series of each run's entity, and a plot titled with a
+# corner picks that corner's series.
+for p, e in series_views:
+    title = e["display_name"][0]
+    for q, o in bp.items():
+        if not (q.startswith(p + "/ViewContents/overrides/") and "colors" in o):
+            continue
+        target = q.split("/ViewContents/overrides")[1].rsplit("/visualizers", 1)[0]
+        if target not in meta:
+            continue  # the groove span
+        visible = [i for i, c in enumerate(o["colors"]) if c & 0xFF]
+        assert len(visible) == 1, f"view {title!r} shows {len(visible)} series of {target}"
+        column = meta[target][0][visible[0]]
+        first = title.split()[0]
+        if first in corners:
+            assert column.startswith(first + "_"), f"view {title!r} shows {column}"
 for panel in ["/blueprint_panel", "/selection_panel", "/time_panel"]:
     assert bp.get(panel, {}).get("state"), f"{panel} state not set"
-entities = {c.entity_path for c in chunks}
 for p in bp:
     if "/ViewContents/overrides/" in p and p.endswith("/visualizers"):
         target = p.split("/ViewContents/overrides")[1].rsplit("/visualizers", 1)[0]
@@ -127,18 +168,9 @@ if csv_path == "-":
 with open(csv_path) as f:
     rows = list(csv.DictReader(f))
 t_csv = np.array([float(r["time_s"]) for r in rows])
-meta = {}
-for c in chunks:
-    if c.is_static:
-        cols = columns(c)
-        if "vsasim.csv_columns" in cols:
-            meta[c.entity_path] = (
-                cols["vsasim.csv_columns"].to_pylist()[-1],
-                cols["vsasim.csv_scale"].to_pylist()[-1],
-            )
 if run is not None:
     meta = {e: m for e, m in meta.items() if e.endswith("/" + run)}
-assert meta, "no plotted entity names its CSV columns"
+assert meta, f"no plotted entity of run {run}"
 
 
 def series(entity):
