@@ -455,6 +455,10 @@ pub struct RunTrace {
     /// Smallest and largest value of every series of every plot entity (in the order of
     /// the layout's `scalar_paths`), for the plots' axis ranges.
     ranges: Vec<Vec<(f64, f64)>>,
+    /// Start and end of each corner's groove span, mm (logged at the end of the run).
+    groove_mm: Option<Vec<f64>>,
+    /// First and last recorded time, s.
+    recorded_s: Option<(f64, f64)>,
     worker: Option<(mpsc::SyncSender<Block>, JoinHandle<anyhow::Result<()>>)>,
     /// Blocks the sender thread has finished with, for reuse (no fresh pages per block).
     spent: Option<mpsc::Receiver<Block>>,
@@ -490,6 +494,8 @@ impl RunTrace {
             rows: 0,
             path: Vec::new(),
             ranges: Vec::new(),
+            groove_mm: None,
+            recorded_s: None,
             worker: None,
             spent: None,
         }
@@ -756,6 +762,7 @@ impl Observer for RunTrace {
         };
         let [r, g, b] = self.color;
         let run_color = rerun::Color::from_rgb(r, g, b);
+        let mut groove = None;
         for rec in &self.recorder.streams {
             let mut labelled = false;
             rec.log_static(
@@ -864,15 +871,12 @@ impl Observer for RunTrace {
                         .with_colors([rerun::Color::from_rgb(150, 150, 150)])
                         .with_widths([1.0f32]),
                 )?;
-                let t = rerun::TimeColumn::new_duration_secs("sim_time", [0.0, info.duration_s]);
-                let rows: Vec<f64> = vals.iter().chain(&vals).copied().collect();
-                rec.send_columns(
-                    e.as_str(),
-                    [t],
-                    rerun::Scalars::new(rows).columns([vals.len(), vals.len()])?,
-                )?;
+                // The two rows at the first and last recorded step, once the run is over
+                // (a run that ends early, e.g. in a rollover, ends its lines there too).
+                groove = Some(vals);
             }
         }
+        self.groove_mm = groove;
         // Bounded: if the recording falls behind, the run waits for it instead of holding
         // every unsent block in memory.
         let (tx, rx) = mpsc::sync_channel::<Block>(4);
@@ -918,6 +922,7 @@ impl Observer for RunTrace {
             return Ok(());
         }
         let layout = self.layout.as_ref().expect("initialised");
+        self.recorded_s = Some((self.recorded_s.map_or(s.time_s, |r| r.0), s.time_s));
         let b = &mut self.block;
         b.times.push(s.time_s);
         // In the order of GROUPS and of each group's signals (signal-major).
@@ -1003,6 +1008,20 @@ impl Observer for RunTrace {
         if self.layout.is_some() {
             self.hand_over()?;
             self.log_road(road)?;
+            if let (Some(vals), Some((t0, t1)), Some(l)) =
+                (&self.groove_mm, self.recorded_s, &self.layout)
+            {
+                let e = l.plot("groove_span_mm");
+                let rows: Vec<f64> = vals.iter().chain(vals).copied().collect();
+                for rec in &self.recorder.streams {
+                    rec.send_columns(
+                        e.as_str(),
+                        [rerun::TimeColumn::new_duration_secs("sim_time", [t0, t1])],
+                        rerun::Scalars::new(rows.iter().copied())
+                            .columns([vals.len(), vals.len()])?,
+                    )?;
+                }
+            }
         }
         Ok(())
     }
