@@ -121,6 +121,19 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
             );
         }
     }
+    for (i, s) in setups.iter().enumerate() {
+        let key = crate::telemetry::run_key(&s.damper_name);
+        if let Some(j) = setups[..i]
+            .iter()
+            .position(|o| crate::telemetry::run_key(&o.damper_name) == key)
+        {
+            anyhow::bail!(
+                "--dampers: `{}` and `{}` differ only in characters a recording cannot hold apart (both are `{key}` there)",
+                a.dampers[j],
+                a.dampers[i]
+            );
+        }
+    }
     let out = OutputDir::prepare(&a.out, &COMPARE_OUTPUTS, &COMPARE_OUTPUT_PREFIXES)?;
     let every = a.telemetry.every(scenario.dt_s)?;
     let recording = a.telemetry.wants_recording();

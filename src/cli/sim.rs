@@ -122,7 +122,7 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
         )?;
         let spec = crate::telemetry::LayoutSpec::for_runs(
             &[&setup],
-            &format!("metrics/{}", setup.damper_name),
+            &format!("metrics/{}", crate::telemetry::run_key(&setup.damper_name)),
         );
         rec.send_blueprint(&spec, false)?;
         layout = Some(spec);

@@ -14,8 +14,10 @@ use super::{CHASSIS, DAMPER, Group, TIRE, plot_entity, run_color, scene_root};
 /// What the layout is built from.
 #[derive(Debug, Clone)]
 pub struct LayoutSpec {
-    /// Run names, in run (colour) order.
+    /// Run keys ([`super::run_key`] of the damper names), in run (colour) order.
     pub runs: Vec<String>,
+    /// Run names (legends), in the same order.
+    pub labels: Vec<String>,
     /// Corner ids, in the order of the corner series.
     pub corners: Vec<String>,
     /// A run that recorded the groove span (a position-sensitive damper), if any.
@@ -140,7 +142,8 @@ fn plot_with(
                 rerun::Color::from_unmultiplied_rgba(0, 0, 0, 0)
             }
         });
-        let names = (0..n).map(|k| if k == series { run.as_str() } else { "" });
+        let label = spec.labels.get(i).unwrap_or(run);
+        let names = (0..n).map(|k| if k == series { label.as_str() } else { "" });
         v = v.override_entity(
             plot_entity(path, run),
             rerun::blueprint::VisualizableArchetype::visualizer(
@@ -357,6 +360,7 @@ mod tests {
     fn spec(corners: &[&str], runs: &[&str]) -> LayoutSpec {
         LayoutSpec {
             runs: runs.iter().map(|r| r.to_string()).collect(),
+            labels: runs.iter().map(|r| r.to_string()).collect(),
             corners: corners.iter().map(|c| c.to_string()).collect(),
             groove_run: Some(runs[0].to_string()),
             duration_s: 30.0,
@@ -389,6 +393,17 @@ mod tests {
         assert_eq!(count(&full, "TimeSeries"), 4 + 24 + 6 + 8 + 6);
         // overview 4 + internals 3 + tyres 4 + handling 6; no per-corner tab.
         assert_eq!(count(&quarter, "TimeSeries"), 4 + 3 + 4 + 6);
+    }
+
+    #[test]
+    fn damper_names_become_single_path_elements() {
+        use super::super::run_key;
+        assert_eq!(run_key("vsa"), "vsa");
+        assert_eq!(run_key("linear:2500"), "linear_2500");
+        assert_eq!(
+            run_key("passive_hard:dampers/x.toml"),
+            "passive_hard_dampers_x_toml"
+        );
     }
 
     #[test]

@@ -381,7 +381,22 @@ impl Layout {
     }
 }
 
-/// The entity of plotted quantity `path` of run `run`.
+/// The entity-path element of run `name`: its characters other than ASCII letters, digits,
+/// `_` and `-` replaced by `_` (a damper name such as `linear:2500` or
+/// `passive_hard:dampers/x.toml` is not one path element). Legends and labels keep the name.
+pub fn run_key(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// The entity of plotted quantity `path` of run `run` (a [`run_key`]).
 pub fn plot_entity(path: &str, run: &str) -> String {
     format!("plots/{path}/{run}")
 }
@@ -551,7 +566,7 @@ impl RunTrace {
             h.join()
                 .map_err(|_| anyhow::anyhow!("the recording thread panicked"))??;
         }
-        let e = format!("metrics/{}", self.name);
+        let e = format!("metrics/{}", run_key(&self.name));
         for rec in &self.recorder.streams {
             rec.log_static(
                 e.as_str(),
@@ -663,7 +678,7 @@ impl RunTrace {
                 tris.push([a + 1, b, b + 1]);
             }
         }
-        let e = format!("{}road/surface", scene_root(&self.name) + "/");
+        let e = format!("{}/road/surface", scene_root(&run_key(&self.name)));
         for rec in &self.recorder.streams {
             rec.log_static(
                 e.as_str(),
@@ -753,8 +768,8 @@ impl Observer for RunTrace {
             })
             .collect::<anyhow::Result<Vec<_>>>()?;
         let layout = Layout {
-            scene: format!("{}/", scene_root(&self.name)),
-            leaf: self.name.clone(),
+            scene: format!("{}/", scene_root(&run_key(&self.name))),
+            leaf: run_key(&self.name),
             links: owners,
             link_bodies,
             corners: corners.clone(),
@@ -766,7 +781,7 @@ impl Observer for RunTrace {
         for rec in &self.recorder.streams {
             let mut labelled = false;
             rec.log_static(
-                scene_root(&self.name).as_str(),
+                scene_root(&run_key(&self.name)).as_str(),
                 &rerun::Transform3D::from_translation([0.0, self.offset_y, 0.0]),
             )?;
             for (v, on_chassis) in &visuals {
@@ -1208,12 +1223,13 @@ impl LayoutSpec {
             })
             .unwrap_or_default();
         Self {
-            runs: setups.iter().map(|s| s.damper_name.clone()).collect(),
+            runs: setups.iter().map(|s| run_key(&s.damper_name)).collect(),
+            labels: setups.iter().map(|s| s.damper_name.clone()).collect(),
             corners,
             groove_run: setups
                 .iter()
                 .find(|s| s.dampers.iter().any(|d| d.bypass_span_m().is_some()))
-                .map(|s| s.damper_name.clone()),
+                .map(|s| run_key(&s.damper_name)),
             duration_s: setups.first().map_or(0.0, |s| s.scenario.duration_s),
             summary: summary.to_string(),
             offsets_y_m: (0..setups.len()).map(run_offset_y_m).collect(),
