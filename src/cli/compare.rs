@@ -108,25 +108,22 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
             RunSetup::load(scenario.clone(), Some(d)).with_context(|| format!("damper `{d}`"))?,
         );
     }
-    for (i, s) in setups.iter().enumerate() {
-        if let Some(j) = setups[..i]
-            .iter()
-            .position(|o| o.damper_name == s.damper_name)
-        {
-            anyhow::bail!(
-                "--dampers: `{}` and `{}` are the same damper ({}): the comparison would have two runs of one name",
-                a.dampers[j],
-                a.dampers[i],
-                s.damper_name
-            );
-        }
-    }
+    // Two runs of one name, or of names a recording cannot tell apart (its entity paths
+    // hold the names' path-safe keys), would overwrite each other.
     for (i, s) in setups.iter().enumerate() {
         let key = crate::telemetry::run_key(&s.damper_name);
         if let Some(j) = setups[..i]
             .iter()
             .position(|o| crate::telemetry::run_key(&o.damper_name) == key)
         {
+            if setups[j].damper_name == s.damper_name {
+                anyhow::bail!(
+                    "--dampers: `{}` and `{}` are the same damper ({}): the comparison would have two runs of one name",
+                    a.dampers[j],
+                    a.dampers[i],
+                    s.damper_name
+                );
+            }
             anyhow::bail!(
                 "--dampers: `{}` and `{}` differ only in characters a recording cannot hold apart (both are `{key}` there)",
                 a.dampers[j],
