@@ -181,7 +181,7 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
                         .with_context(|| format!("damper `{}`", setup.damper_name))?;
                     let metrics = run_metrics(setup, &r);
                     let ranges = match trace {
-                        Some(t) => t.finish(&metrics)?,
+                        Some(t) => t.finish(&crate::telemetry::json_markdown(&metrics)?)?,
                         None => Default::default(),
                     };
                     Ok(RunOut {

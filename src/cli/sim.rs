@@ -106,7 +106,10 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     )?;
     let recording = a.telemetry.wants_recording();
     let mut recorder = None;
-    let mut layout = None;
+    let mut layout = crate::telemetry::LayoutSpec::for_runs(
+        &[&setup],
+        &format!("metrics/{}", crate::telemetry::run_key(&setup.damper_name)),
+    );
     let mut trace = if recording {
         let rec = crate::telemetry::Recorder::open(
             &a.telemetry.target(),
@@ -120,12 +123,7 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
                 std::slice::from_ref(&setup.damper_name),
             ),
         )?;
-        let spec = crate::telemetry::LayoutSpec::for_runs(
-            &[&setup],
-            &format!("metrics/{}", crate::telemetry::run_key(&setup.damper_name)),
-        );
-        rec.send_blueprint(&spec, false)?;
-        layout = Some(spec);
+        rec.send_blueprint(&layout, false)?;
         Some(crate::telemetry::RunTrace::new(
             setup.damper_name.clone(),
             0,
@@ -144,26 +142,24 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     let r = run(&setup, &mut obs, true)?;
     let metrics = crate::sim::report::run_metrics(&setup, &r);
     if let Some(t) = trace {
-        let ranges = t.finish(&metrics)?;
-        // The layout again, now with axis ranges from the data (replaces the first one),
-        // and the metrics view: the headline figures, then all of metrics.json.
-        if let (Some(rec), Some(mut spec)) = (&recorder, layout) {
-            spec.ranges = ranges;
-            rec.send_blueprint(&spec, true)?;
-            let mut md = format!(
-                "# {} — {}\n\n{}\n\n| metric | value |\n|---|---:|\n",
-                setup.scenario.name, setup.damper_name, setup.scenario.description
-            );
-            for (p, label) in super::compare::KEY_METRICS {
-                if let Some(v) = metrics.pointer(p).and_then(serde_json::Value::as_f64) {
-                    md += &format!("| {label} | {v:.4} |\n");
-                }
+        // The metrics view: the headline figures, then all of metrics.json.
+        let mut md = format!(
+            "# {} — {}\n\n{}\n\n| metric | value |\n|---|---:|\n",
+            setup.scenario.name, setup.damper_name, setup.scenario.description
+        );
+        for (p, label) in super::compare::KEY_METRICS {
+            if let Some(v) = metrics.pointer(p).and_then(serde_json::Value::as_f64) {
+                md += &format!("| {label} | {v:.4} |\n");
             }
-            md += &format!(
-                "\nAll metrics (metrics.json):\n\n```json\n{}\n```\n",
-                serde_json::to_string_pretty(&metrics)?
-            );
-            rec.log_text(&spec.summary, &md)?;
+        }
+        md += &format!(
+            "\nAll metrics (metrics.json):\n\n{}",
+            crate::telemetry::json_markdown(&metrics)?
+        );
+        layout.ranges = t.finish(&md)?;
+        // The layout again, now with axis ranges from the data (replaces the first one).
+        if let Some(rec) = &recorder {
+            rec.send_blueprint(&layout, true)?;
         }
     }
     // The time series and the recording first, the metrics last: a metrics.json means the

@@ -381,6 +381,14 @@ impl Layout {
     }
 }
 
+/// `value` as a markdown JSON code block (a run's metrics in a recording's text view).
+pub fn json_markdown(value: &serde_json::Value) -> anyhow::Result<String> {
+    Ok(format!(
+        "```json\n{}\n```\n",
+        serde_json::to_string_pretty(value)?
+    ))
+}
+
 /// The entity-path element of run `name`: its characters other than ASCII letters, digits,
 /// `_` and `-` replaced by `_` (a damper name such as `linear:2500` or
 /// `passive_hard:dampers/x.toml` is not one path element). Legends and labels keep the name.
@@ -456,6 +464,8 @@ fn send_block(rec: &RecordingStream, l: &Layout, b: &Block) -> anyhow::Result<()
 pub struct RunTrace {
     /// Damper name of the run.
     pub name: String,
+    /// Its entity-path element ([`run_key`]).
+    key: String,
     color: [u8; 3],
     every: usize,
     scene_every: usize,
@@ -495,9 +505,11 @@ impl RunTrace {
         recorder: Recorder,
         offset_y: f32,
     ) -> Self {
+        let name: String = name.into();
         let every = every.max(1);
         Self {
-            name: name.into(),
+            key: run_key(&name),
+            name,
             color: run_color(index),
             every,
             scene_every: scene_every.max(every),
@@ -557,23 +569,21 @@ impl RunTrace {
         Ok(())
     }
 
-    /// Log the run's metrics (`metrics/<name>`, JSON) and wait for the sender thread. The
+    /// Log the run's metrics text (`metrics/<key>`, markdown, e.g. [`json_markdown`]) and
+    /// wait for the sender thread; returns the value ranges of the recorded series. The
     /// recording is complete once its [`Recorder`] is flushed, which the recorder's owner
     /// does once for all its runs.
-    pub fn finish(mut self, metrics: &serde_json::Value) -> anyhow::Result<SeriesRanges> {
+    pub fn finish(mut self, metrics_markdown: &str) -> anyhow::Result<SeriesRanges> {
         if let Some((tx, h)) = self.worker.take() {
             drop(tx);
             h.join()
                 .map_err(|_| anyhow::anyhow!("the recording thread panicked"))??;
         }
-        let e = format!("metrics/{}", run_key(&self.name));
+        let e = format!("metrics/{}", self.key);
         for rec in &self.recorder.streams {
             rec.log_static(
                 e.as_str(),
-                &rerun::TextDocument::from_markdown(format!(
-                    "```json\n{}\n```",
-                    serde_json::to_string_pretty(metrics)?
-                )),
+                &rerun::TextDocument::from_markdown(metrics_markdown),
             )?;
         }
         let mut out = SeriesRanges::new();
@@ -678,7 +688,7 @@ impl RunTrace {
                 tris.push([a + 1, b, b + 1]);
             }
         }
-        let e = format!("{}/road/surface", scene_root(&run_key(&self.name)));
+        let e = format!("{}/road/surface", scene_root(&self.key));
         for rec in &self.recorder.streams {
             rec.log_static(
                 e.as_str(),
@@ -768,8 +778,8 @@ impl Observer for RunTrace {
             })
             .collect::<anyhow::Result<Vec<_>>>()?;
         let layout = Layout {
-            scene: format!("{}/", scene_root(&run_key(&self.name))),
-            leaf: run_key(&self.name),
+            scene: format!("{}/", scene_root(&self.key)),
+            leaf: self.key.clone(),
             links: owners,
             link_bodies,
             corners: corners.clone(),
@@ -781,7 +791,7 @@ impl Observer for RunTrace {
         for rec in &self.recorder.streams {
             let mut labelled = false;
             rec.log_static(
-                scene_root(&run_key(&self.name)).as_str(),
+                scene_root(&self.key).as_str(),
                 &rerun::Transform3D::from_translation([0.0, self.offset_y, 0.0]),
             )?;
             for (v, on_chassis) in &visuals {
