@@ -353,6 +353,11 @@ fn short_run(root: &Path, scenario: &str) -> Result<Option<serde_json::Value>, S
         &["duration_s=0.4".into(), "settle_s=0.3".into()],
     )
     .map_err(|e| format!("{e:#}"))?;
+    metrics_of(sc)
+}
+
+/// Run `sc` with its own damper and return its metrics.
+fn metrics_of(sc: Scenario) -> Result<Option<serde_json::Value>, String> {
     let setup = RunSetup::load(sc, None).map_err(|e| format!("{e:#}"))?;
     let r = run(&setup, &mut [], false).map_err(|e| format!("{e:#}"))?;
     Ok(Some(run_metrics(&setup, &r)))
@@ -370,9 +375,7 @@ fn fuzz_scenario_files() {
             metrics_start_s: sc.metrics_start_s.min(0.1),
             ..sc
         };
-        let setup = RunSetup::load(sc, None).map_err(|e| format!("{e:#}"))?;
-        let r = run(&setup, &mut [], false).map_err(|e| format!("{e:#}"))?;
-        Ok(Some(run_metrics(&setup, &r)))
+        metrics_of(sc)
     });
 }
 
@@ -386,9 +389,7 @@ fn fuzz_step_steer_scenarios() {
             settle_s: sc.settle_s.min(0.3),
             ..sc
         };
-        let setup = RunSetup::load(sc, None).map_err(|e| format!("{e:#}"))?;
-        let r = run(&setup, &mut [], false).map_err(|e| format!("{e:#}"))?;
-        Ok(Some(run_metrics(&setup, &r)))
+        metrics_of(sc)
     });
 }
 
