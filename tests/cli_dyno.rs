@@ -1,6 +1,8 @@
 //! The bench commands end to end: files, headers, and the numbers they print agree with
 //! the library.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -105,8 +107,37 @@ fn fs_writes_time_series_with_diagnostics() {
     }
     let r = rows(&csv);
     // Over an 80 mm stroke the piston crosses the groove ends: the open fraction spans 0 to ~1.
-    let phi: Vec<f64> = r.iter().map(|x| x[x.len() - 1]).collect();
+    let k = h
+        .split(',')
+        .position(|c| c == "bypass_open_fraction")
+        .unwrap();
+    let phi: Vec<f64> = r.iter().map(|x| x[k]).collect();
     assert!(phi.iter().any(|&p| p <= 0.0) && phi.iter().any(|&p| p > 0.9));
+    // Every flow element's flow, drop and area, and Bernoulli's bound on each jet
+    // (mean velocity ≤ √(2Δp/ρ), ρ of the shipped oil at the dyno's 20 °C).
+    let cols: Vec<&str> = h.split(',').collect();
+    let rho = common::params().oil.density_kg_m3(20.0);
+    let mut flowing = 0;
+    for e in vsasim::damper::ELEMENT_NAMES {
+        let at = |suffix: &str| {
+            let name = format!("{e}_{suffix}");
+            cols.iter()
+                .position(|c| *c == name)
+                .unwrap_or_else(|| panic!("{name} missing from fs.csv"))
+        };
+        let (q, dp, a) = (at("flow_m3_s"), at("dp_pa"), at("area_m2"));
+        for row in &r {
+            if row[q] > 0.0 {
+                flowing += 1;
+                let u = row[q] / row[a];
+                assert!(
+                    u <= (2.0 * row[dp] / rho).sqrt() * (1.0 + 1e-6),
+                    "{e}: {row:?}"
+                );
+            }
+        }
+    }
+    assert!(flowing > 100);
 }
 
 #[test]

@@ -1,16 +1,50 @@
 //! The tabulated fast path against the exact solve: the deviation bound over the
-//! operating range (|v| up to 2.5 m/s, every piston position, every bypass mode).
+//! operating range (|v| up to 2.5 m/s, every piston position, every bypass mode, oil
+//! temperatures between the table's nodes, and a gas charge low enough to cavitate).
 
 mod common;
 
-use common::vsa;
-use vsasim::damper::{BypassMode, Damper, TableGrid, TabulatedVsa};
+use common::{params, vsa};
+use vsasim::damper::{BypassMode, Damper, TableGrid, TabulatedVsa, VsaDamper};
 
 /// Bound on the deviation: 0.5 % of the exact damping force (gas force removed), or
-/// 0.1 N where that force is below 20 N (near zero velocity, where the check valves
-/// crack; 0.1 N is 0.4 % of the rod friction and far below a dyno load cell's resolution).
+/// 0.5 N where that force is below 100 N. The floor matters only near the check valves'
+/// crack (below about 2 mm/s), a speed that moves with the viscosity, so that a table
+/// between two temperature nodes blends two cracks; 0.5 N is 2 % of the rod friction and a
+/// tenth of a dyno load cell's resolution (about 5 N on a 10 kN cell).
 fn allowed_n(exact_damping_n: f64) -> f64 {
-    (0.005 * exact_damping_n.abs()).max(0.1)
+    (0.005 * exact_damping_n.abs()).max(0.5)
+}
+
+/// Worst deviation over positions and speeds, as a fraction of the bound, between the
+/// exact model at `temp_c` and the table at `temp_c`.
+fn worst_ratio(exact: &VsaDamper, table: &TabulatedVsa, temp_c: f64, cavitating: &mut bool) -> f64 {
+    let mut worst: f64 = 0.0;
+    // Positions across the groove ends (where the open fraction changes fastest) and
+    // into the gas spring's range, velocities on a fine log grid off the table's nodes.
+    for ix in 0..=80 {
+        let x = -0.05 + 0.1 * f64::from(ix) / 80.0 + 1.3e-5;
+        for iv in 0..=300 {
+            let s = 1e-4 * (2.5f64 / 1e-4).powf(f64::from(iv) / 300.0) * 1.0007;
+            for v in [s, -s] {
+                let e = exact.evaluate_at_temperature(x, v, temp_c);
+                let t = table.evaluate_at_temperature(x, v, temp_c);
+                *cavitating |= e.cavitating > 0.0;
+                let dev = (t.force_n - e.force_n).abs();
+                let ratio = dev / allowed_n(e.force_n - e.gas_force_n);
+                worst = worst.max(ratio);
+                assert!(
+                    ratio <= 1.0,
+                    "{:?} {temp_c} °C x = {x} v = {v}: table {}, exact {}, deviation {dev} N",
+                    exact.mode(),
+                    t.force_n,
+                    e.force_n
+                );
+                assert_eq!(t.cavitating > 0.0, e.cavitating > 0.0, "x = {x} v = {v}");
+            }
+        }
+    }
+    worst
 }
 
 #[test]
@@ -23,31 +57,42 @@ fn table_stays_within_half_a_percent_of_the_exact_solve() {
         for temp in [-10.0, 20.0, 80.0] {
             let exact = vsa(mode, temp);
             let table = TabulatedVsa::new(exact.clone(), TableGrid::default());
-            let mut worst: f64 = 0.0;
-            // Positions across the groove ends (where the open fraction changes fastest)
-            // and velocities on a fine log grid off the table's nodes.
-            for ix in 0..=160 {
-                let x = -0.025 + 0.05 * f64::from(ix) / 160.0 + 1.3e-5;
-                for iv in 0..=300 {
-                    let s = 1e-4 * (2.5f64 / 1e-4).powf(f64::from(iv) / 300.0) * 1.0007;
-                    for v in [s, -s] {
-                        let e = exact.evaluate(x, v);
-                        let t = table.force_n(x, v);
-                        let dev = (t - e.force_n).abs();
-                        let ratio = dev / allowed_n(e.force_n - e.gas_force_n);
-                        worst = worst.max(ratio);
-                        assert!(
-                            ratio <= 1.0,
-                            "{mode:?} {temp} °C x = {x} v = {v}: table {t}, exact {}, deviation {dev} N",
-                            e.force_n
-                        );
-                    }
-                }
-            }
-            println!(
-                "{mode:?} at {temp} °C: worst deviation {:.3} of the bound",
-                worst
-            );
+            let w = worst_ratio(&exact, &table, temp, &mut false);
+            println!("{mode:?} at {temp} °C: worst deviation {w:.3} of the bound");
         }
     }
+}
+
+#[test]
+fn table_interpolates_oil_temperature_between_its_nodes() {
+    // The table a thermal run builds: nodes every 10 °C from -20 to 160 °C; checked at
+    // temperatures between the nodes (worst for linear interpolation: mid-interval).
+    let exact = vsa(BypassMode::PositionSensitive, 20.0);
+    let table = TabulatedVsa::new(
+        exact.clone(),
+        TableGrid {
+            temperature_range_c: Some((-20.0, 160.0)),
+            ..TableGrid::default()
+        },
+    );
+    assert_eq!(table.temperature_range_c(), (-20.0, 160.0));
+    for temp in [-15.0, 4.3, 25.0, 47.0, 85.0, 125.0, 155.0] {
+        let w = worst_ratio(&exact, &table, temp, &mut false);
+        println!("{temp} °C: worst deviation {w:.3} of the bound");
+    }
+}
+
+#[test]
+fn table_reproduces_cavitation_at_zero_gas_charge() {
+    // P0 = 0 (gauge): the suction chain's drop exceeds the 101 kPa the atmosphere can
+    // push, the compression chamber cavitates in fast rebound; the table must clamp as
+    // the exact model does.
+    let mut p = params();
+    p.gas.charge_pressure_pa = 0.0;
+    let exact = VsaDamper::new(p, BypassMode::Closed, 20.0);
+    let table = TabulatedVsa::new(exact.clone(), TableGrid::default());
+    let mut cav = false;
+    let w = worst_ratio(&exact, &table, 20.0, &mut cav);
+    assert!(cav, "no cavitation at P0 = 0 anywhere up to 2.5 m/s");
+    println!("P0 = 0: worst deviation {w:.3} of the bound");
 }

@@ -258,15 +258,34 @@ fn fv(a: &FvArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn loop_csv(path: &Path, cycle: &[bench::LoopSample]) -> anyhow::Result<()> {
-    let mut header = vec!["time_s", "displacement_m", "velocity_m_s", "force_n"];
-    header.extend(DamperState::DIAGNOSTIC_COLUMNS);
+/// The loop as CSV: kinematics, force, the damper's diagnostics and, for the hydraulic
+/// model, every flow element's flow, pressure drop and open area.
+fn loop_csv(path: &Path, damper: &dyn Damper, cycle: &[bench::LoopSample]) -> anyhow::Result<()> {
+    let mut header: Vec<String> = ["time_s", "displacement_m", "velocity_m_s", "force_n"]
+        .iter()
+        .chain(DamperState::DIAGNOSTIC_COLUMNS.iter())
+        .map(|s| s.to_string())
+        .collect();
+    let with_elements = damper.element_flows(0.0, 0.0).is_some();
+    if with_elements {
+        for e in crate::damper::ELEMENT_NAMES {
+            header.push(format!("{e}_flow_m3_s"));
+            header.push(format!("{e}_dp_pa"));
+            header.push(format!("{e}_area_m2"));
+        }
+    }
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
     write_csv(
         path,
         &header,
         cycle.iter().map(|s| {
             let mut r = vec![s.time_s, s.displacement_m, s.velocity_m_s, s.state.force_n];
             r.extend(s.state.diagnostics());
+            if let Some(els) = damper.element_flows(s.displacement_m, s.velocity_m_s) {
+                for e in els {
+                    r.extend([e.flow_m3_s, e.dp_pa, e.area_m2]);
+                }
+            }
             r
         }),
     )
@@ -312,7 +331,7 @@ fn fs(a: &FsArgs) -> anyhow::Result<()> {
     };
     let cycle = run_cycle(damper.as_ref(), &test, bench::SAMPLES_PER_CYCLE);
     let out = ensure_dir(&a.common.out)?;
-    loop_csv(&out.join("fs.csv"), &cycle)?;
+    loop_csv(&out.join("fs.csv"), damper.as_ref(), &cycle)?;
     let pts: Vec<(f64, f64)> = cycle
         .iter()
         .map(|s| (s.displacement_m * 1e3, s.state.force_n))
@@ -607,7 +626,7 @@ fn paper(a: &PaperArgs) -> anyhow::Result<()> {
     for (name, stroke, center, what) in cases {
         let test = SineTest::for_peak_velocity(center, stroke, v_nominal);
         let cycle = run_cycle(&vsa, &test, bench::SAMPLES_PER_CYCLE);
-        loop_csv(&out.join(format!("{name}.csv")), &cycle)?;
+        loop_csv(&out.join(format!("{name}.csv")), &vsa, &cycle)?;
         let pts: Vec<(f64, f64)> = cycle
             .iter()
             .map(|s| (s.displacement_m * 1e3, s.state.force_n))

@@ -17,7 +17,8 @@ use super::flow::{
 use super::oil::OilSpec;
 use super::passive::{AsymmetricLinear, Digressive, FvTable, Linear};
 use super::plate::AnnularPlate;
-use super::vsa::{BypassMode, RodFriction, VsaDamper, VsaParams};
+use super::thermal::ThermalSpec;
+use super::vsa::{BypassMode, GasSpring, RodFriction, VsaDamper, VsaParams};
 use crate::input::InputError;
 
 /// The shipped VSA parameter file, relative to the repository root.
@@ -62,12 +63,26 @@ struct RawVsa {
     compression_valve: RawCompression,
     suction_orifice: RawOrifice,
     suction_valve: RawCheck,
+    thermal: RawThermal,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawModel {
     valve_topology: ValveTopology,
+    slit_loss_coefficient: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawThermal {
+    oil_volume_cm3: f64,
+    tube_mass_kg: f64,
+    tube_specific_heat_j_kg_k: f64,
+    outer_diameter_mm: f64,
+    exposed_length_mm: f64,
+    air_speed_ratio: f64,
+    still_air_w_m2_k: f64,
 }
 
 #[derive(Deserialize)]
@@ -102,12 +117,16 @@ struct RawOil {
     kinematic_viscosity_100c_mm2_s: f64,
     density_15c_kg_m3: f64,
     thermal_expansion_per_k: f64,
+    specific_heat_j_kg_k: f64,
+    cavitation_pressure_kpa: f64,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawGas {
     pressure_mpa: f64,
+    volume_cm3: f64,
+    polytropic_index: f64,
 }
 
 #[derive(Deserialize)]
@@ -122,6 +141,7 @@ struct RawFriction {
 struct RawOrifice {
     count: u32,
     diameter_mm: f64,
+    length_mm: f64,
     discharge_coefficient: f64,
 }
 
@@ -207,6 +227,7 @@ struct RawTable {
 /// Checks values against their physical ranges, naming file and key.
 struct Check<'a> {
     path: &'a Path,
+    slit_loss: f64,
 }
 
 impl Check<'_> {
@@ -264,6 +285,14 @@ impl Check<'_> {
         Ok(Orifice::holes(
             self.count(&format!("{section}.count"), o.count)?,
             self.positive(&format!("{section}.diameter_mm"), o.diameter_mm)? * 1e-3,
+            crate::input::check_range(
+                self.path,
+                &format!("{section}.length_mm"),
+                o.length_mm,
+                0.0,
+                50.0,
+                "length of a port through a piston or valve body (0: a sharp-edged hole)",
+            )? * 1e-3,
             self.coefficient(
                 &format!("{section}.discharge_coefficient"),
                 o.discharge_coefficient,
@@ -305,6 +334,7 @@ impl Check<'_> {
                 0.5,
                 "seat leakage gap: surface flatness of a valve disc",
             )? * 1e-3,
+            slit_loss: self.slit_loss,
         })
     }
 }
@@ -334,7 +364,17 @@ pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperErro
     }
     let raw: RawVsa = crate::input::parse_toml(path, text)?;
     let _ = raw.description;
-    let c = Check { path };
+    let c = Check {
+        path,
+        slit_loss: crate::input::check_range(
+            path,
+            "model.slit_loss_coefficient",
+            raw.model.slit_loss_coefficient,
+            1.0,
+            5.0,
+            "entry + exit loss of a slit on its mean velocity: the exit jet alone loses 1",
+        )?,
+    };
     let g = &raw.geometry;
     // Upper bounds of the values the positivity checks below let through: beyond them the
     // file does not describe a road-vehicle damper (or a unit is wrong).
@@ -561,6 +601,7 @@ pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperErro
                 * 1e3,
             preload_n: c.non_negative("rebound_valve.preload_n", r.preload_n)?,
         }),
+        slit_loss: c.slit_loss,
     };
     let cv = &raw.compression_valve;
     let ra = c.positive(
@@ -623,28 +664,142 @@ pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperErro
                 cv.shim_preload_deflection_mm,
             )? * 1e-3,
         },
+        slit_loss: c.slit_loss,
+    };
+    let stroke_m = crate::input::check_range(
+        path,
+        "geometry.stroke_mm",
+        g.stroke_mm.unwrap_or(DEFAULT_STROKE_MM),
+        20.0,
+        500.0,
+        "usable piston travel of road-vehicle dampers",
+    )? * 1e-3;
+    let mid_m = c.finite(
+        "geometry.stroke_center_mm",
+        g.stroke_center_mm.unwrap_or(bypass.center_position_m * 1e3),
+    )? * 1e-3;
+    let travel_range_m = (mid_m - 0.5 * stroke_m, mid_m + 0.5 * stroke_m);
+    let rod_area_m2 = std::f64::consts::PI * (rod * 1e-3).powi(2) / 4.0;
+    let gas_volume_m3 = crate::input::check_range(
+        path,
+        "gas.volume_cm3",
+        raw.gas.volume_cm3,
+        1.0,
+        5000.0,
+        "gas volume over the reservoir oil",
+    )? * 1e-6;
+    let swept_m3 = rod_area_m2 * 0.5 * stroke_m;
+    if gas_volume_m3 < 1.25 * swept_m3 {
+        return Err(c.fail(
+            "gas.volume_cm3",
+            raw.gas.volume_cm3,
+            &format!(
+                "the rod displaces {:.1} cm³ from mid-stroke to full bump: the gas volume must be at least 1.25 times that, or the gas spring locks the damper",
+                swept_m3 * 1e6
+            ),
+        ));
+    }
+    let gas = GasSpring {
+        charge_pressure_pa: c.non_negative("gas.pressure_mpa", raw.gas.pressure_mpa)? * 1e6,
+        volume_m3: gas_volume_m3,
+        polytropic_index: crate::input::check_range(
+            path,
+            "gas.polytropic_index",
+            raw.gas.polytropic_index,
+            1.0,
+            1.67,
+            "1 isothermal to 1.4 adiabatic nitrogen (1.67 monatomic gas)",
+        )?,
+        reference_position_m: mid_m,
+    };
+    let cavitation_pressure_abs_pa = crate::input::check_range(
+        path,
+        "oil.cavitation_pressure_kpa",
+        raw.oil.cavitation_pressure_kpa,
+        0.0,
+        100.0,
+        "absolute pressure at which the oil releases gas/vapour, below atmospheric",
+    )? * 1e3;
+    let t = &raw.thermal;
+    let cp_oil = crate::input::check_range(
+        path,
+        "oil.specific_heat_j_kg_k",
+        raw.oil.specific_heat_j_kg_k,
+        1000.0,
+        3000.0,
+        "mineral and synthetic oils 1.8 to 2.2 kJ/(kg·K)",
+    )?;
+    let oil_volume = crate::input::check_range(
+        path,
+        "thermal.oil_volume_cm3",
+        t.oil_volume_cm3,
+        10.0,
+        10_000.0,
+        "oil fill of a damper",
+    )? * 1e-6;
+    let tube_mass = crate::input::check_range(
+        path,
+        "thermal.tube_mass_kg",
+        t.tube_mass_kg,
+        0.0,
+        50.0,
+        "steel that shares the oil temperature",
+    )?;
+    let cp_tube = crate::input::check_range(
+        path,
+        "thermal.tube_specific_heat_j_kg_k",
+        t.tube_specific_heat_j_kg_k,
+        300.0,
+        1000.0,
+        "steel 460-500, aluminium 900 J/(kg·K)",
+    )?;
+    let outer_d = crate::input::check_range(
+        path,
+        "thermal.outer_diameter_mm",
+        t.outer_diameter_mm,
+        piston,
+        200.0,
+        "outer tube, at least the piston diameter",
+    )? * 1e-3;
+    let exposed = crate::input::check_range(
+        path,
+        "thermal.exposed_length_mm",
+        t.exposed_length_mm,
+        10.0,
+        2000.0,
+        "outer tube length in the air stream",
+    )? * 1e-3;
+    let thermal = ThermalSpec {
+        heat_capacity_j_per_k: oil_volume * raw.oil.density_15c_kg_m3 * cp_oil
+            + tube_mass * cp_tube,
+        outer_diameter_m: outer_d,
+        surface_area_m2: std::f64::consts::PI * outer_d * exposed,
+        air_speed_ratio: crate::input::check_range(
+            path,
+            "thermal.air_speed_ratio",
+            t.air_speed_ratio,
+            0.0,
+            1.5,
+            "air speed at the damper over vehicle speed",
+        )?,
+        still_air_w_m2_k: crate::input::check_range(
+            path,
+            "thermal.still_air_w_m2_k",
+            t.still_air_w_m2_k,
+            0.0,
+            50.0,
+            "natural convection and radiation, 5 to 15 W/(m²·K)",
+        )?,
     };
     Ok(VsaParams {
         piston_diameter_m: piston * 1e-3,
-        travel_range_m: {
-            let stroke = crate::input::check_range(
-                path,
-                "geometry.stroke_mm",
-                g.stroke_mm.unwrap_or(DEFAULT_STROKE_MM),
-                20.0,
-                500.0,
-                "usable piston travel of road-vehicle dampers",
-            )? * 1e-3;
-            let mid = c.finite(
-                "geometry.stroke_center_mm",
-                g.stroke_center_mm.unwrap_or(bypass.center_position_m * 1e3),
-            )? * 1e-3;
-            (mid - 0.5 * stroke, mid + 0.5 * stroke)
-        },
+        travel_range_m,
         rod_diameter_m: rod * 1e-3,
         bypass,
         oil,
-        gas_pressure_pa: c.non_negative("gas.pressure_mpa", raw.gas.pressure_mpa)? * 1e6,
+        gas,
+        cavitation_pressure_abs_pa,
+        thermal,
         friction,
         rebound_orifice: c.orifice("rebound_orifice", &raw.rebound_orifice)?,
         rebound_valve,
@@ -889,7 +1044,10 @@ pub fn load_damper(
             }
             let text = crate::input::read_text(path)?;
             let kind: KindOnly = crate::input::parse_toml(path, &text)?;
-            let c = Check { path };
+            let c = Check {
+                path,
+                slit_loss: 1.0,
+            };
             match kind.kind.as_str() {
                 "vsa" => Ok(Box::new(
                     VsaDamper::new(

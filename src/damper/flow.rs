@@ -1,57 +1,140 @@
 //! Flow elements of the damper's hydraulic network (eqs. 2–4, 23–25, 27–30, 38–40, 45–47
-//! of Li et al. 2018). Every element gives its flow as an explicit, monotone function of
-//! the pressure drop across it, or the drop as a function of the flow, for flows and drops
-//! taken positive in the direction the stroke drives the oil.
+//! of Li et al. 2018), each with a law valid over its whole range: a laminar (viscous)
+//! resistance in series with a kinetic (jet) loss,
+//!
+//! `Δp = R_l·Q + K·Q²`,
+//!
+//! `R_l` from the element's viscous flow length (Hagen–Poiseuille for a port, the
+//! parallel-plate slit for notches and valve gaps, Shah & London's rectangular duct for a
+//! bypass groove) and `K = ρ/(2·(C·A)²)` from its open area and a loss coefficient that
+//! counts the entry contraction and the exit jet (the jet's kinetic energy is lost
+//! downstream). At low Reynolds numbers the laminar term dominates, at high ones the
+//! kinetic term; the sum is the classic two-term law of short passages (Merritt, Hydraulic
+//! Control Systems, 1967, §3.3; Idelchik, Handbook of Hydraulic Resistance, 2008, ch. 4).
+//! Because every kinetic coefficient is at least `ρ/(2A²)`, no element passes more flow
+//! than its pressure drop can drive: the mean velocity `Q/A ≤ √(2Δp/ρ)`.
+//!
+//! Flows and drops are taken positive in the direction the stroke drives the oil; every
+//! flow is an explicit, monotone function of the pressure drop.
 
 use super::oil::OilState;
 use super::plate::PlateSolution;
 
-/// Sharp-edged orifice (nozzle) flow: `ΔP = ρ/2 · (Q / (C·A))²`, `A` the total area of
-/// all holes.
+/// A two-term restriction `Δp = R_l·Q + K·Q²` at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Restriction {
+    /// Laminar resistance `R_l`, Pa·s/m³.
+    pub laminar_pa_s_m3: f64,
+    /// Kinetic coefficient `K`, Pa·s²/m⁶.
+    pub kinetic_pa_s2_m6: f64,
+}
+
+impl Restriction {
+    /// Pressure drop for flow `q_m3_s ≥ 0`, Pa.
+    #[inline]
+    pub fn pressure_drop_pa(&self, q_m3_s: f64) -> f64 {
+        q_m3_s * (self.laminar_pa_s_m3 + self.kinetic_pa_s2_m6 * q_m3_s)
+    }
+
+    /// Flow for pressure drop `dp_pa` (0 for `dp_pa ≤ 0`), m³/s: the positive root of
+    /// `K·Q² + R_l·Q − Δp = 0`, written `2Δp / (R_l + √(R_l² + 4KΔp))` so that it stays
+    /// exact when either term vanishes.
+    #[inline]
+    pub fn flow_m3_s(&self, dp_pa: f64) -> f64 {
+        if dp_pa <= 0.0 {
+            return 0.0;
+        }
+        let r = self.laminar_pa_s_m3;
+        let den = r + (r * r + 4.0 * self.kinetic_pa_s2_m6 * dp_pa).sqrt();
+        if den > 0.0 && den.is_finite() {
+            2.0 * dp_pa / den
+        } else {
+            0.0
+        }
+    }
+
+    /// A slit of width `b`, height `h` and flow length `L` (parallel plates,
+    /// `R_l = 12μL/(b h³)`), with loss coefficient `ζ` on the slit's mean velocity
+    /// (`K = ζ ρ / (2 (b h)²)`).
+    #[inline]
+    pub fn slit(width_m: f64, height_m: f64, length_m: f64, loss: f64, oil: &OilState) -> Self {
+        let area = width_m * height_m;
+        Self {
+            laminar_pa_s_m3: 12.0 * oil.dynamic_viscosity_pa_s * length_m
+                / (width_m * height_m.powi(3)),
+            kinetic_pa_s2_m6: loss * 0.5 * oil.density_kg_m3 / (area * area),
+        }
+    }
+}
+
+/// Sharp-edged port (nozzle) flow of `N` holes: the paper's `ΔP = ρ/2 · (Q / (C·A))²`
+/// plus the Hagen–Poiseuille loss of the holes' length, `R_l = 128 μ l / (N π d⁴)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Orifice {
     /// Total flow area of all holes, m².
     pub area_m2: f64,
-    /// Discharge coefficient (the paper's "pressure loss coefficient"), dimensionless.
+    /// Discharge coefficient (the paper's "pressure loss coefficient"), in (0, 1].
     pub discharge_coefficient: f64,
+    /// Laminar resistance per unit dynamic viscosity, `R_l / μ`, 1/m³ (0: a sharp hole).
+    pub laminar_per_viscosity_1_m3: f64,
 }
 
 impl Orifice {
-    /// `N` round holes of diameter `d`.
-    pub fn holes(count: u32, diameter_m: f64, discharge_coefficient: f64) -> Self {
+    /// `N` round holes of diameter `d` and length `l`.
+    pub fn holes(count: u32, diameter_m: f64, length_m: f64, discharge_coefficient: f64) -> Self {
+        let n = f64::from(count);
         Self {
-            area_m2: f64::from(count) * std::f64::consts::PI * diameter_m * diameter_m / 4.0,
+            area_m2: n * std::f64::consts::PI * diameter_m * diameter_m / 4.0,
             discharge_coefficient,
+            laminar_per_viscosity_1_m3: 128.0 * length_m
+                / (n * std::f64::consts::PI * diameter_m.powi(4)),
+        }
+    }
+
+    /// The two-term law in `oil`.
+    #[inline]
+    pub fn restriction(&self, oil: &OilState) -> Restriction {
+        let ca = self.discharge_coefficient * self.area_m2;
+        Restriction {
+            laminar_pa_s_m3: self.laminar_per_viscosity_1_m3 * oil.dynamic_viscosity_pa_s,
+            kinetic_pa_s2_m6: 0.5 * oil.density_kg_m3 / (ca * ca),
         }
     }
 
     /// Pressure drop for flow `q_m3_s`, Pa.
     #[inline]
     pub fn pressure_drop_pa(&self, q_m3_s: f64, oil: &OilState) -> f64 {
-        let u = q_m3_s / (self.discharge_coefficient * self.area_m2);
-        0.5 * oil.density_kg_m3 * u * u
+        if self.area_m2 <= 0.0 {
+            return if q_m3_s > 0.0 { f64::INFINITY } else { 0.0 };
+        }
+        self.restriction(oil).pressure_drop_pa(q_m3_s)
     }
 
     /// Flow for pressure drop `dp_pa`, m³/s.
     #[inline]
     pub fn flow_m3_s(&self, dp_pa: f64, oil: &OilState) -> f64 {
-        self.discharge_coefficient
-            * self.area_m2
-            * (2.0 * dp_pa.max(0.0) / oil.density_kg_m3).sqrt()
+        if self.area_m2 <= 0.0 {
+            return 0.0;
+        }
+        self.restriction(oil).flow_m3_s(dp_pa)
     }
 }
 
-/// Laminar flow through a slit of width `b`, height `h` and length `L` along the flow:
-/// `Q = b·h³·ΔP / (12·μ·L)` (eqs. 3, 28, 46).
+/// Flow through a slit of width `b`, height `h` and length `L` at pressure drop `dp_pa`:
+/// laminar `12μL/(b h³)` with the entry/exit loss `loss` (see [`Restriction::slit`]).
 #[inline]
 pub fn slit_flow_m3_s(
     width_m: f64,
     height_m: f64,
     length_m: f64,
+    loss: f64,
     dp_pa: f64,
     oil: &OilState,
 ) -> f64 {
-    width_m * height_m.powi(3) * dp_pa / (12.0 * oil.dynamic_viscosity_pa_s * length_m)
+    if width_m <= 0.0 || height_m <= 0.0 {
+        return 0.0;
+    }
+    Restriction::slit(width_m, height_m, length_m, loss, oil).flow_m3_s(dp_pa)
 }
 
 /// A valve plate held shut by a preloaded spring: `ΔP·A = f·K + F` (eqs. 4, 25, 30, 40).
@@ -102,13 +185,31 @@ pub struct DoubleLandCheckValve {
     pub disc: SpringLoadedDisc,
     /// Residual gap of the closed valve, m.
     pub seat_clearance_m: f64,
+    /// Entry + exit loss coefficient of each land's slit.
+    pub slit_loss: f64,
 }
 
 impl DoubleLandCheckValve {
-    fn land_factor(&self) -> f64 {
-        2.0 * std::f64::consts::PI
-            * (self.inner_land_radius_m / self.inner_land_width_m
-                + self.outer_land_radius_m / self.outer_land_width_m)
+    /// The two lands as slits at gap `gap_m`: (inner, outer).
+    #[inline]
+    fn lands(&self, gap_m: f64, oil: &OilState) -> (Restriction, Restriction) {
+        let tau = 2.0 * std::f64::consts::PI;
+        (
+            Restriction::slit(
+                tau * self.inner_land_radius_m,
+                gap_m,
+                self.inner_land_width_m,
+                self.slit_loss,
+                oil,
+            ),
+            Restriction::slit(
+                tau * self.outer_land_radius_m,
+                gap_m,
+                self.outer_land_width_m,
+                self.slit_loss,
+                oil,
+            ),
+        )
     }
 
     /// Gap height at `dp_pa`, m.
@@ -117,17 +218,26 @@ impl DoubleLandCheckValve {
         self.seat_clearance_m + self.disc.opening_m(dp_pa)
     }
 
-    /// Flow at pressure drop `dp_pa`, m³/s.
-    #[inline]
-    pub fn flow_m3_s(&self, dp_pa: f64, oil: &OilState) -> f64 {
-        self.land_factor() * self.gap_m(dp_pa).powi(3) * dp_pa / (12.0 * oil.dynamic_viscosity_pa_s)
+    /// Open flow area (both lands) at `dp_pa`, m².
+    pub fn area_m2(&self, dp_pa: f64) -> f64 {
+        2.0 * std::f64::consts::PI
+            * (self.inner_land_radius_m + self.outer_land_radius_m)
+            * self.gap_m(dp_pa)
     }
 
-    /// A pressure that surely passes `q_m3_s` (the clearance alone at that pressure
+    /// Flow at pressure drop `dp_pa`, m³/s: both lands in parallel.
+    #[inline]
+    pub fn flow_m3_s(&self, dp_pa: f64, oil: &OilState) -> f64 {
+        let (a, b) = self.lands(self.gap_m(dp_pa), oil);
+        a.flow_m3_s(dp_pa) + b.flow_m3_s(dp_pa)
+    }
+
+    /// A pressure that surely passes `q_m3_s` (the inner land at the bare clearance alone
     /// would), for bracketing.
     pub fn pressure_upper_bound_pa(&self, q_m3_s: f64, oil: &OilState) -> f64 {
-        q_m3_s * 12.0 * oil.dynamic_viscosity_pa_s
-            / (self.land_factor() * self.seat_clearance_m.powi(3))
+        self.lands(self.seat_clearance_m, oil)
+            .0
+            .pressure_drop_pa(q_m3_s)
     }
 }
 
@@ -216,17 +326,47 @@ pub struct NotchedValve {
     pub gap_circumference_m: f64,
     /// What sets the opening.
     pub opening: ValveOpening,
+    /// Entry + exit loss coefficient of notch and gap slits.
+    pub slit_loss: f64,
 }
 
 impl NotchedValve {
-    /// Laminar conductance of the notch alone, m³/(s·Pa).
+    /// The bleed notch alone.
     #[inline]
-    pub fn notch_conductance(&self, oil: &OilState) -> f64 {
-        slit_flow_m3_s(
+    pub fn notch(&self, oil: &OilState) -> Restriction {
+        Restriction::slit(
             self.notch_width_m,
             self.notch_height_m,
             self.land_width_m,
-            1.0,
+            self.slit_loss,
+            oil,
+        )
+    }
+
+    /// Open area of the notch, m².
+    pub fn notch_area_m2(&self) -> f64 {
+        self.notch_width_m * self.notch_height_m
+    }
+
+    /// Open area of the valve gap at `dp_pa`, m².
+    pub fn gap_area_m2(&self, dp_pa: f64) -> f64 {
+        self.gap_circumference_m * self.opening.opening_m(dp_pa)
+    }
+
+    /// Flow through the opened valve gap alone at `dp_pa`, m³/s.
+    #[inline]
+    pub fn gap_flow_m3_s(&self, dp_pa: f64, oil: &OilState) -> f64 {
+        self.gap_flow_at_opening(self.opening.opening_m(dp_pa), dp_pa, oil)
+    }
+
+    #[inline]
+    fn gap_flow_at_opening(&self, f_m: f64, dp_pa: f64, oil: &OilState) -> f64 {
+        slit_flow_m3_s(
+            self.gap_circumference_m,
+            f_m,
+            self.land_width_m,
+            self.slit_loss,
+            dp_pa,
             oil,
         )
     }
@@ -234,23 +374,20 @@ impl NotchedValve {
     /// Parallel topology: flow through notch and gap at pressure drop `dp_pa`, m³/s.
     #[inline]
     pub fn flow_m3_s(&self, dp_pa: f64, oil: &OilState) -> f64 {
-        let f = self.opening.opening_m(dp_pa);
-        (self.notch_width_m * self.notch_height_m.powi(3) + self.gap_circumference_m * f.powi(3))
-            * dp_pa
-            / (12.0 * oil.dynamic_viscosity_pa_s * self.land_width_m)
+        self.notch(oil).flow_m3_s(dp_pa) + self.gap_flow_m3_s(dp_pa, oil)
     }
 
     /// Series-literal topology: pressure drop for flow `q_m3_s`, and the opening.
     pub fn series_literal_drop_pa(&self, q_m3_s: f64, oil: &OilState) -> (f64, f64) {
-        let notch_dp = q_m3_s / self.notch_conductance(oil);
+        let notch_dp = self.notch(oil).pressure_drop_pa(q_m3_s);
         let crack = self.opening.crack_pressure_pa();
         if notch_dp < crack {
             return (notch_dp, 0.0);
         }
-        // Gap drop P_g with P_g = 12 μ L q / (b f(P_g)³): parametrise by the opening f,
-        // along which q(f) = P(f)·b·f³/(12 μ L) rises monotonically from zero.
-        let k = self.gap_circumference_m / (12.0 * oil.dynamic_viscosity_pa_s * self.land_width_m);
-        let q_of_f = |f: f64| self.opening.pressure_for_opening_pa(f) * k * f.powi(3);
+        // Gap drop P_g with q = gap flow at opening f(P_g): parametrise by the opening f,
+        // along which q(f) rises monotonically from zero.
+        let q_of_f =
+            |f: f64| self.gap_flow_at_opening(f, self.opening.pressure_for_opening_pa(f), oil);
         let mut hi = 1e-5;
         while q_of_f(hi) < q_m3_s {
             hi *= 2.0;
@@ -276,7 +413,8 @@ pub struct BypassGrooves {
     pub center_position_m: f64,
     /// Width of the piston land (seal band) that covers the groove, m.
     pub piston_land_width_m: f64,
-    /// Discharge coefficient.
+    /// Discharge coefficient of the metering ports (entry contraction; the jet's exit
+    /// loss is the kinetic term itself).
     pub discharge_coefficient: f64,
 }
 
@@ -314,12 +452,35 @@ impl BypassGrooves {
         f64::from(self.count) * self.section_m2
     }
 
-    /// The grooves as one orifice at open fraction `phi`.
+    /// Depth of one groove, m.
+    pub fn depth_m(&self) -> f64 {
+        self.section_m2 / self.width_m
+    }
+
+    /// Laminar resistance of all grooves per unit viscosity, 1/m³: fully developed flow
+    /// along the part of the groove that runs under the piston band (the friction length
+    /// is the band width; the rest of the groove is open chamber on either side), with
+    /// Shah & London's `f·Re` of a rectangular duct (Laminar Flow Forced Convection in
+    /// Ducts, 1978, eq. 341): `R_l = f Re · μ L / (2 D_h² A)` per groove.
+    pub fn laminar_per_viscosity_1_m3(&self) -> f64 {
+        let (w, d) = (self.width_m, self.depth_m());
+        let alpha = w.min(d) / w.max(d);
+        let f_re = 96.0
+            * (1.0 - 1.3553 * alpha + 1.9467 * alpha.powi(2) - 1.7012 * alpha.powi(3)
+                + 0.9564 * alpha.powi(4)
+                - 0.2537 * alpha.powi(5));
+        let dh = 2.0 * w * d / (w + d);
+        f_re * self.piston_land_width_m / (2.0 * dh * dh * self.total_section_m2())
+    }
+
+    /// The grooves as one orifice at open fraction `phi`: the metering ports' area in the
+    /// kinetic term, the band-length friction in the laminar term.
     #[inline]
     pub fn orifice(&self, phi: f64) -> Orifice {
         Orifice {
             area_m2: phi * self.total_section_m2(),
             discharge_coefficient: self.discharge_coefficient,
+            laminar_per_viscosity_1_m3: self.laminar_per_viscosity_1_m3(),
         }
     }
 }

@@ -19,6 +19,7 @@ mod passive;
 mod plate;
 pub(crate) mod solve;
 mod table;
+mod thermal;
 mod vsa;
 
 pub use config::{
@@ -26,14 +27,18 @@ pub use config::{
     shipped_path,
 };
 pub use flow::{
-    BypassGrooves, DoubleLandCheckValve, NotchedValve, Orifice, SpringLoadedDisc, ValveOpening,
-    ValveTopology, slit_flow_m3_s,
+    BypassGrooves, DoubleLandCheckValve, NotchedValve, Orifice, Restriction, SpringLoadedDisc,
+    ValveOpening, ValveTopology, slit_flow_m3_s,
 };
 pub use oil::{OilSpec, OilState};
 pub use passive::{AsymmetricLinear, Digressive, FvTable, Linear};
 pub use plate::{AnnularPlate, PlateSolution};
 pub use table::{TableGrid, TabulatedVsa};
-pub use vsa::{BypassMode, RodFriction, VsaDamper, VsaParams};
+pub use thermal::{ThermalSpec, ThermalState};
+pub use vsa::{
+    ATMOSPHERIC_PRESSURE_PA, BypassMode, ELEMENT_NAMES, ElementFlow, GasSpring, RodFriction,
+    VsaDamper, VsaParams, VsaSolution,
+};
 
 /// Everything a damper reports at one instant: the force and, for the hydraulic model,
 /// its internal state (for telemetry and bench output). Fields a model does not have are 0.
@@ -49,6 +54,15 @@ pub struct DamperState {
     pub rebound_chamber_pressure_pa: f64,
     /// Compression (piston-side) chamber pressure, Pa gauge.
     pub compression_chamber_pressure_pa: f64,
+    /// Rebound chamber pressure, Pa absolute.
+    pub rebound_chamber_abs_pressure_pa: f64,
+    /// Compression chamber pressure, Pa absolute.
+    pub compression_chamber_abs_pressure_pa: f64,
+    /// 1 while a chamber is held at the cavitation pressure (the valving would demand
+    /// less), else 0.
+    pub cavitating: f64,
+    /// Oil temperature the force was computed at, °C (0 for models without oil).
+    pub oil_temperature_c: f64,
     /// Reservoir (gas) pressure, Pa gauge.
     pub reservoir_pressure_pa: f64,
     /// Flow through the piston valve chain, m³/s (positive: rebound to compression chamber).
@@ -67,11 +81,15 @@ pub struct DamperState {
 
 impl DamperState {
     /// CSV column names for the diagnostics, in the order of [`Self::diagnostics`].
-    pub const DIAGNOSTIC_COLUMNS: [&'static str; 11] = [
+    pub const DIAGNOSTIC_COLUMNS: [&'static str; 15] = [
         "gas_force_n",
         "friction_force_n",
         "rebound_chamber_pressure_pa",
         "compression_chamber_pressure_pa",
+        "rebound_chamber_abs_pressure_pa",
+        "compression_chamber_abs_pressure_pa",
+        "cavitating",
+        "oil_temperature_c",
         "reservoir_pressure_pa",
         "piston_valve_flow_m3_s",
         "bypass_flow_m3_s",
@@ -82,12 +100,16 @@ impl DamperState {
     ];
 
     /// The diagnostics as numbers, in the order of [`Self::DIAGNOSTIC_COLUMNS`].
-    pub fn diagnostics(&self) -> [f64; 11] {
+    pub fn diagnostics(&self) -> [f64; 15] {
         [
             self.gas_force_n,
             self.friction_force_n,
             self.rebound_chamber_pressure_pa,
             self.compression_chamber_pressure_pa,
+            self.rebound_chamber_abs_pressure_pa,
+            self.compression_chamber_abs_pressure_pa,
+            self.cavitating,
+            self.oil_temperature_c,
             self.reservoir_pressure_pa,
             self.piston_valve_flow_m3_s,
             self.bypass_flow_m3_s,
@@ -107,6 +129,30 @@ pub trait Damper: Send + Sync {
     /// Force and internal state at `position_m`, `velocity_m_s` (see the module docs for
     /// the signs).
     fn evaluate(&self, position_m: f64, velocity_m_s: f64) -> DamperState;
+
+    /// Force and state with the oil at `oil_temperature_c` (models without a
+    /// temperature dependence ignore it).
+    fn evaluate_at_temperature(
+        &self,
+        position_m: f64,
+        velocity_m_s: f64,
+        oil_temperature_c: f64,
+    ) -> DamperState {
+        let _ = oil_temperature_c;
+        self.evaluate(position_m, velocity_m_s)
+    }
+
+    /// The lumped thermal model, for dampers that carry one (the hydraulic model).
+    fn thermal(&self) -> Option<ThermalSpec> {
+        None
+    }
+
+    /// Every flow element (flow, pressure drop, open area) at `position_m`,
+    /// `velocity_m_s`, in the order of [`ELEMENT_NAMES`], for the hydraulic model.
+    fn element_flows(&self, position_m: f64, velocity_m_s: f64) -> Option<[ElementFlow; 11]> {
+        let _ = (position_m, velocity_m_s);
+        None
+    }
 
     /// Force only, N.
     #[inline]
@@ -153,6 +199,15 @@ impl<T: Damper + ?Sized> Damper for Box<T> {
     }
     fn force_n(&self, position_m: f64, velocity_m_s: f64) -> f64 {
         (**self).force_n(position_m, velocity_m_s)
+    }
+    fn evaluate_at_temperature(&self, x: f64, v: f64, t: f64) -> DamperState {
+        (**self).evaluate_at_temperature(x, v, t)
+    }
+    fn thermal(&self) -> Option<ThermalSpec> {
+        (**self).thermal()
+    }
+    fn element_flows(&self, x: f64, v: f64) -> Option<[ElementFlow; 11]> {
+        (**self).element_flows(x, v)
     }
     fn bypass_span_m(&self) -> Option<(f64, f64)> {
         (**self).bypass_span_m()

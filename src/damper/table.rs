@@ -7,7 +7,8 @@
 //! table's speed range the last segment is extended linearly. The accuracy over the
 //! operating range is checked against the exact solve in `tests/damper_table.rs`.
 
-use super::vsa::VsaDamper;
+use super::thermal::ThermalSpec;
+use super::vsa::{ATMOSPHERIC_PRESSURE_PA, VsaDamper};
 use super::{Damper, DamperState};
 
 /// Grid size and range of a [`TabulatedVsa`].
@@ -21,15 +22,25 @@ pub struct TableGrid {
     pub max_speed_m_s: f64,
     /// Grading of the speed grid (`sinh` stretch; larger = denser near zero).
     pub stretch: f64,
+    /// Oil temperatures covered, (lowest, highest) °C; `None`: only the damper's own.
+    pub temperature_range_c: Option<(f64, f64)>,
+    /// Spacing of the temperature nodes above [`FINE_BELOW_C`], °C; below it the spacing
+    /// is half this (the viscosity changes fastest in cold oil).
+    pub temperature_step_c: f64,
 }
+
+/// Temperature below which the table's temperature nodes are twice as dense, °C.
+pub const FINE_BELOW_C: f64 = 40.0;
 
 impl Default for TableGrid {
     fn default() -> Self {
         Self {
             open_fraction_points: 81,
-            speed_intervals: 200,
+            speed_intervals: 400,
             max_speed_m_s: 3.0,
-            stretch: 10.0,
+            stretch: 9.0,
+            temperature_range_c: None,
+            temperature_step_c: 10.0,
         }
     }
 }
@@ -41,9 +52,16 @@ pub struct TabulatedVsa {
     grid: TableGrid,
     sinh_stretch: f64,
     speeds: Vec<f64>,
-    /// `[stroke][phi][speed]` flattened; stroke 0 = rebound, 1 = compression (force
-    /// magnitudes).
-    force: Vec<f64>,
+    /// Temperature nodes, °C: from `t0_c` in steps of `dt_c / 2` up to `t_fine_c`, then in
+    /// steps of `dt_c`; `nt` nodes, `k_fine` of them the dense ones.
+    t0_c: f64,
+    dt_c: f64,
+    t_fine_c: f64,
+    k_fine: f64,
+    nt: usize,
+    /// `[temperature][stroke][phi][speed]` flattened; stroke 0 = rebound, 1 =
+    /// compression; per node the hydraulic force magnitude and the cavitation drop.
+    data: Vec<[f64; 2]>,
 }
 
 impl TabulatedVsa {
@@ -56,13 +74,37 @@ impl TabulatedVsa {
                 grid.max_speed_m_s * (grid.stretch * i as f64 / n as f64).sinh() / sinh_stretch
             })
             .collect();
+        let own = exact.oil().temperature_c;
+        let (lo, hi) = grid.temperature_range_c.unwrap_or((own, own));
+        let dt_c = grid.temperature_step_c;
+        // Dense nodes from `lo` up to the first node at or above FINE_BELOW_C (or `hi`).
+        let k_fine = ((FINE_BELOW_C.min(hi) - lo) / (0.5 * dt_c)).ceil().max(0.0);
+        let t_fine_c = lo + k_fine * 0.5 * dt_c;
+        let nt = if hi > lo {
+            k_fine as usize + ((hi - t_fine_c) / dt_c).ceil().max(0.0) as usize + 1
+        } else {
+            1
+        };
+        let node_c = |k: usize| {
+            let k = k as f64;
+            if k <= k_fine {
+                lo + k * 0.5 * dt_c
+            } else {
+                t_fine_c + (k - k_fine) * dt_c
+            }
+        };
         let np = grid.open_fraction_points;
-        let mut force = Vec::with_capacity(2 * np * (n + 1));
-        for sign in [1.0, -1.0] {
-            for ip in 0..np {
-                let phi = ip as f64 / (np - 1) as f64;
-                for &s in &speeds {
-                    force.push(sign * exact.hydraulic_force_n(phi, sign * s));
+        let p_gas = exact.params().gas.charge_pressure_pa;
+        let mut data = Vec::with_capacity(nt * 2 * np * (n + 1));
+        for it in 0..nt {
+            let oil = exact.oil_at(node_c(it));
+            for sign in [1.0, -1.0] {
+                for ip in 0..np {
+                    let phi = ip as f64 / (np - 1) as f64;
+                    for &s in &speeds {
+                        let sol = exact.solve(phi, p_gas, sign * s, &oil);
+                        data.push([sign * sol.hydraulic_force_n, sol.cavitation_drop_pa]);
+                    }
                 }
             }
         }
@@ -71,7 +113,12 @@ impl TabulatedVsa {
             grid,
             sinh_stretch,
             speeds,
-            force,
+            t0_c: lo,
+            dt_c,
+            t_fine_c,
+            k_fine,
+            nt,
+            data,
         }
     }
 
@@ -80,12 +127,33 @@ impl TabulatedVsa {
         &self.exact
     }
 
-    /// Hydraulic force (no gas, no friction) at open fraction `phi` and `velocity_m_s`.
+    /// The temperatures the table covers, °C.
+    pub fn temperature_range_c(&self) -> (f64, f64) {
+        let last = (self.nt - 1) as f64;
+        let hi = if last <= self.k_fine {
+            self.t0_c + last * 0.5 * self.dt_c
+        } else {
+            self.t_fine_c + (last - self.k_fine) * self.dt_c
+        };
+        (self.t0_c, hi)
+    }
+
+    /// Number of temperature nodes.
+    pub fn temperature_nodes(&self) -> usize {
+        self.nt
+    }
+
+    /// Hydraulic force (no gas, friction or cavitation) and the cavitation drop at open
+    /// fraction `phi`, `velocity_m_s` and oil temperature `temperature_c` (clamped to the
+    /// table's range): trilinear interpolation.
     #[inline]
-    pub fn hydraulic_force_n(&self, phi: f64, velocity_m_s: f64) -> f64 {
+    pub fn lookup(&self, phi: f64, velocity_m_s: f64, temperature_c: f64) -> (f64, f64) {
         let n = self.grid.speed_intervals;
         let np = self.grid.open_fraction_points;
         let s = velocity_m_s.abs();
+        if s <= 0.0 {
+            return (0.0, 0.0);
+        }
         let u = (s / self.grid.max_speed_m_s * self.sinh_stretch).asinh() / self.grid.stretch
             * n as f64;
         let i = (u as usize).min(n - 1);
@@ -94,13 +162,79 @@ impl TabulatedVsa {
         let j = (pu as usize).min(np - 2);
         let w = pu - j as f64;
         let stroke = usize::from(velocity_m_s < 0.0);
-        let row = |jj: usize| {
-            let base = (stroke * np + jj) * (n + 1) + i;
-            let (a, b) = (self.force[base], self.force[base + 1]);
-            a + t * (b - a)
+        let tu = if temperature_c < self.t_fine_c {
+            (temperature_c - self.t0_c) / (0.5 * self.dt_c)
+        } else {
+            self.k_fine + (temperature_c - self.t_fine_c) / self.dt_c
+        }
+        .clamp(0.0, (self.nt - 1) as f64);
+        let k = (tu as usize).min(self.nt.saturating_sub(2));
+        let wt = if self.nt > 1 { tu - k as f64 } else { 0.0 };
+        let plane = |kk: usize| {
+            let row = |jj: usize| {
+                let base = ((kk * 2 + stroke) * np + jj) * (n + 1) + i;
+                let (a, b) = (self.data[base], self.data[base + 1]);
+                [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+            };
+            let (r0, r1) = (row(j), row(j + 1));
+            [r0[0] * (1.0 - w) + r1[0] * w, r0[1] * (1.0 - w) + r1[1] * w]
         };
-        let mag = row(j) * (1.0 - w) + row(j + 1) * w;
-        mag.copysign(velocity_m_s) * f64::from(u8::from(s > 0.0))
+        let c0 = plane(k);
+        let c = if wt > 0.0 {
+            let c1 = plane(k + 1);
+            [c0[0] + wt * (c1[0] - c0[0]), c0[1] + wt * (c1[1] - c0[1])]
+        } else {
+            c0
+        };
+        (c[0].copysign(velocity_m_s), c[1])
+    }
+
+    /// Hydraulic force (no gas, no friction, no cavitation) at open fraction `phi` and
+    /// `velocity_m_s`, at the damper's own oil temperature.
+    #[inline]
+    pub fn hydraulic_force_n(&self, phi: f64, velocity_m_s: f64) -> f64 {
+        self.lookup(phi, velocity_m_s, self.exact.oil().temperature_c)
+            .0
+    }
+
+    /// Force and state from the table at oil temperature `temperature_c`.
+    #[inline]
+    fn evaluate_table(
+        &self,
+        position_m: f64,
+        velocity_m_s: f64,
+        temperature_c: f64,
+    ) -> DamperState {
+        let ex = &self.exact;
+        let phi = ex.bypass_open_fraction(position_m);
+        let p_gas = ex.gas_pressure_pa(position_m);
+        let a_g = ex.rod_area_m2();
+        let annulus = ex.piston_area_m2() - a_g;
+        let gas = -p_gas * a_g;
+        let friction = ex.friction().force_n(velocity_m_s);
+        let (f_h, drop) = self.lookup(phi, velocity_m_s, temperature_c);
+        // Cavitation (see `VsaDamper::solve`): the emptied chamber is held at p_cav.
+        let p_cav = ex.params().cavitation_pressure_abs_pa - ATMOSPHERIC_PRESSURE_PA;
+        let deficit = p_cav - (p_gas - drop);
+        let cav = if velocity_m_s != 0.0 && deficit > 0.0 {
+            if velocity_m_s > 0.0 {
+                -a_g * deficit
+            } else {
+                annulus * deficit
+            }
+        } else {
+            0.0
+        };
+        DamperState {
+            force_n: f_h + cav + gas + friction,
+            gas_force_n: gas,
+            friction_force_n: friction,
+            reservoir_pressure_pa: p_gas,
+            bypass_open_fraction: phi,
+            cavitating: f64::from(u8::from(cav != 0.0)),
+            oil_temperature_c: temperature_c,
+            ..DamperState::default()
+        }
     }
 }
 
@@ -111,17 +245,21 @@ impl Damper for TabulatedVsa {
 
     #[inline]
     fn evaluate(&self, position_m: f64, velocity_m_s: f64) -> DamperState {
-        let phi = self.exact.bypass_open_fraction(position_m);
-        let gas = -self.exact.params().gas_pressure_pa * self.exact.rod_area_m2();
-        let friction = self.exact.friction().force_n(velocity_m_s);
-        DamperState {
-            force_n: self.hydraulic_force_n(phi, velocity_m_s) + gas + friction,
-            gas_force_n: gas,
-            friction_force_n: friction,
-            reservoir_pressure_pa: self.exact.params().gas_pressure_pa,
-            bypass_open_fraction: phi,
-            ..DamperState::default()
-        }
+        self.evaluate_table(position_m, velocity_m_s, self.exact.oil().temperature_c)
+    }
+
+    #[inline]
+    fn evaluate_at_temperature(
+        &self,
+        position_m: f64,
+        velocity_m_s: f64,
+        oil_temperature_c: f64,
+    ) -> DamperState {
+        self.evaluate_table(position_m, velocity_m_s, oil_temperature_c)
+    }
+
+    fn thermal(&self) -> Option<ThermalSpec> {
+        self.exact.thermal()
     }
 
     fn bypass_span_m(&self) -> Option<(f64, f64)> {

@@ -25,6 +25,7 @@
 use super::flow::{BypassGrooves, DoubleLandCheckValve, NotchedValve, Orifice, ValveTopology};
 use super::oil::{OilSpec, OilState};
 use super::solve::{PRESSURE_ATOL_PA, PRESSURE_RTOL, brent};
+use super::thermal::ThermalSpec;
 use super::{Damper, DamperState};
 
 /// Rod friction: Coulomb force smoothed through zero velocity as
@@ -45,6 +46,42 @@ impl RodFriction {
     }
 }
 
+/// Piston speed below which the model treats the piston as at rest, m/s.
+const MIN_SPEED_M_S: f64 = 1e-12;
+
+/// Atmospheric pressure on the rod end, Pa (ISO 2533 standard atmosphere at sea level):
+/// converts the model's gauge pressures to absolute ones.
+pub const ATMOSPHERIC_PRESSURE_PA: f64 = 101_325.0;
+
+/// The reservoir's gas spring: gas (nitrogen) of volume `V0` at gauge pressure `P0` with
+/// the piston at the reference position, compressed polytropically by the rod volume,
+/// `p_abs·V^n = const`, `V = V0 + A_g·(x − x_ref)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GasSpring {
+    /// Charge pressure P0 (gauge) at the reference position, Pa.
+    pub charge_pressure_pa: f64,
+    /// Gas volume at the reference position, m³.
+    pub volume_m3: f64,
+    /// Polytropic index (1 isothermal, 1.4 adiabatic nitrogen).
+    pub polytropic_index: f64,
+    /// Piston position at which the gas is at P0 (mid-stroke), m.
+    pub reference_position_m: f64,
+}
+
+impl GasSpring {
+    /// Gauge gas pressure with the piston at `position_m` (clamped to `travel_m`), for rod
+    /// area `rod_area_m2`, Pa.
+    #[inline]
+    pub fn pressure_pa(&self, position_m: f64, rod_area_m2: f64, travel_m: (f64, f64)) -> f64 {
+        let x = position_m.clamp(travel_m.0, travel_m.1);
+        let v = self.volume_m3 + rod_area_m2 * (x - self.reference_position_m);
+        let ratio = self.volume_m3 / v;
+        let p0 = self.charge_pressure_pa + ATMOSPHERIC_PRESSURE_PA;
+        let p = p0 * ratio.powf(self.polytropic_index);
+        p - ATMOSPHERIC_PRESSURE_PA
+    }
+}
+
 /// Every parameter of the VSA, validated, in SI units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VsaParams {
@@ -59,8 +96,12 @@ pub struct VsaParams {
     pub bypass: BypassGrooves,
     /// Oil.
     pub oil: OilSpec,
-    /// Reservoir gas pressure P0 (gauge), Pa.
-    pub gas_pressure_pa: f64,
+    /// Reservoir gas spring (charge P0 at the reference position).
+    pub gas: GasSpring,
+    /// Absolute pressure below which the oil releases gas and vapour (cavitates), Pa.
+    pub cavitation_pressure_abs_pa: f64,
+    /// Lumped thermal model of oil and tubes.
+    pub thermal: super::thermal::ThermalSpec,
     /// Rod friction.
     pub friction: RodFriction,
     /// Piston rebound orifice (Table 1: 3 × ø1.5 mm).
@@ -116,17 +157,47 @@ pub struct VsaDamper {
     rod_area_m2: f64,
 }
 
-/// Solution of one piston valve path (valve chain in parallel with the bypass).
+/// Solution of one valve path (orifice then valve, the chain in parallel with the bypass).
 #[derive(Debug, Clone, Copy, Default)]
 struct PathSolution {
-    /// Pressure drop across the piston, Pa.
+    /// Pressure drop across the path, Pa.
     dp_pa: f64,
+    /// Pressure drop across the valve alone, Pa.
+    valve_dp_pa: f64,
     /// Flow through the valve chain, m³/s.
     q_valve_m3_s: f64,
     /// Flow through the bypass, m³/s.
     q_bypass_m3_s: f64,
     /// Valve opening, m.
     opening_m: f64,
+}
+
+/// Names of the flow elements, in the order of [`VsaDamper::element_flows`]; `dyno fs`
+/// writes `<name>_flow_m3_s`, `<name>_dp_pa` and `<name>_area_m2` for each.
+pub const ELEMENT_NAMES: [&str; 11] = [
+    "rebound_orifice",
+    "rebound_notch",
+    "rebound_valve_gap",
+    "bypass",
+    "intake_orifice",
+    "intake_valve_gap",
+    "compression_orifice",
+    "compression_notch",
+    "compression_valve_gap",
+    "suction_orifice",
+    "suction_valve_gap",
+];
+
+/// One flow element at one instant: flow (in the stroke's direction), pressure drop and
+/// open flow area. An element the stroke does not use is all zero.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ElementFlow {
+    /// Flow, m³/s (≥ 0).
+    pub flow_m3_s: f64,
+    /// Pressure drop, Pa (≥ 0).
+    pub dp_pa: f64,
+    /// Open flow area, m².
+    pub area_m2: f64,
 }
 
 /// A valve whose flow is an explicit monotone function of its pressure drop.
@@ -147,7 +218,7 @@ impl ValveLaw for NotchedValve {
         self.opening.opening_m(dp_pa)
     }
     fn upper_bound(&self, q: f64, oil: &OilState) -> f64 {
-        q / self.notch_conductance(oil)
+        self.notch(oil).pressure_drop_pa(q)
     }
 }
 
@@ -207,6 +278,7 @@ fn solve_path<V: ValveLaw>(
     };
     PathSolution {
         dp_pa: p_v + orifice.pressure_drop_pa(q_valve, oil),
+        valve_dp_pa: p_v,
         q_valve_m3_s: q_valve,
         q_bypass_m3_s: q - q_valve,
         opening_m: valve.opening(p_v),
@@ -228,7 +300,7 @@ fn solve_path_series_literal(
     }
     let chain = |qv: f64| {
         let (dp, f) = valve.series_literal_drop_pa(qv, oil);
-        (dp + orifice.pressure_drop_pa(qv, oil), f)
+        (dp + orifice.pressure_drop_pa(qv, oil), dp, f)
     };
     let q_valve = match bypass {
         None => q,
@@ -240,13 +312,120 @@ fn solve_path_series_literal(
             0.0,
         ),
     };
-    let (dp, f) = chain(q_valve);
+    let (dp, valve_dp, f) = chain(q_valve);
     PathSolution {
         dp_pa: dp,
+        valve_dp_pa: valve_dp,
         q_valve_m3_s: q_valve,
         q_bypass_m3_s: q - q_valve,
         opening_m: f,
     }
+}
+
+/// Elements of a notched valve chain: (orifice, notch, gap).
+fn notched_elements(
+    s: &PathSolution,
+    orifice: &Orifice,
+    valve: &NotchedValve,
+    topology: ValveTopology,
+    oil: &OilState,
+) -> [ElementFlow; 3] {
+    if s.q_valve_m3_s <= 0.0 {
+        return [ElementFlow::default(); 3];
+    }
+    let orifice_el = ElementFlow {
+        flow_m3_s: s.q_valve_m3_s,
+        dp_pa: s.dp_pa - s.valve_dp_pa,
+        area_m2: orifice.area_m2,
+    };
+    let gap_area = valve.gap_circumference_m * s.opening_m;
+    let (notch, gap) = match topology {
+        ValveTopology::Parallel => {
+            // With the gap shut the notch carries everything (the split's rounding must
+            // not leave a phantom flow through a closed gap).
+            let qn = if gap_area > 0.0 {
+                valve
+                    .notch(oil)
+                    .flow_m3_s(s.valve_dp_pa)
+                    .min(s.q_valve_m3_s)
+            } else {
+                s.q_valve_m3_s
+            };
+            (
+                ElementFlow {
+                    flow_m3_s: qn,
+                    // Shut gap: the notch's own law at its flow (equal to the solved drop
+                    // to the solver's tolerance, and exact at vanishing flows).
+                    dp_pa: if gap_area > 0.0 {
+                        s.valve_dp_pa
+                    } else {
+                        valve.notch(oil).pressure_drop_pa(qn)
+                    },
+                    area_m2: valve.notch_area_m2(),
+                },
+                ElementFlow {
+                    flow_m3_s: s.q_valve_m3_s - qn,
+                    dp_pa: if gap_area > 0.0 { s.valve_dp_pa } else { 0.0 },
+                    area_m2: gap_area,
+                },
+            )
+        }
+        ValveTopology::SeriesLiteral => {
+            let notch_dp = valve.notch(oil).pressure_drop_pa(s.q_valve_m3_s);
+            let open = gap_area > 0.0;
+            (
+                ElementFlow {
+                    flow_m3_s: s.q_valve_m3_s,
+                    dp_pa: notch_dp,
+                    area_m2: valve.notch_area_m2(),
+                },
+                ElementFlow {
+                    flow_m3_s: if open { s.q_valve_m3_s } else { 0.0 },
+                    dp_pa: if open { s.valve_dp_pa - notch_dp } else { 0.0 },
+                    area_m2: gap_area,
+                },
+            )
+        }
+    };
+    [orifice_el, notch, gap]
+}
+
+/// Elements of a check-valve chain: (orifice, valve gap).
+fn check_elements(
+    s: &PathSolution,
+    orifice: &Orifice,
+    valve: &DoubleLandCheckValve,
+) -> [ElementFlow; 2] {
+    if s.q_valve_m3_s <= 0.0 {
+        return [ElementFlow::default(); 2];
+    }
+    [
+        ElementFlow {
+            flow_m3_s: s.q_valve_m3_s,
+            dp_pa: s.dp_pa - s.valve_dp_pa,
+            area_m2: orifice.area_m2,
+        },
+        ElementFlow {
+            flow_m3_s: s.q_valve_m3_s,
+            dp_pa: s.valve_dp_pa,
+            area_m2: valve.area_m2(s.valve_dp_pa),
+        },
+    ]
+}
+
+/// Everything one evaluation finds.
+#[derive(Debug, Clone, Copy)]
+pub struct VsaSolution {
+    /// Force and diagnostics.
+    pub state: DamperState,
+    /// Every flow element, in the order of [`ELEMENT_NAMES`].
+    pub elements: [ElementFlow; 11],
+    /// Hydraulic force without cavitation, gas and friction, N.
+    pub hydraulic_force_n: f64,
+    /// The drop that lowers the chamber the stroke empties below the gas pressure, Pa:
+    /// in rebound the suction chain's drop `P1`, in compression `P3 − P4` (the rebound
+    /// chamber sits `P3 − P4` below the gas). Cavitation clamps that chamber.
+    pub cavitation_drop_pa: f64,
 }
 
 impl VsaDamper {
@@ -305,20 +484,68 @@ impl VsaDamper {
         }
     }
 
+    /// Gauge gas pressure with the piston at `position_m`, Pa.
+    #[inline]
+    pub fn gas_pressure_pa(&self, position_m: f64) -> f64 {
+        self.params
+            .gas
+            .pressure_pa(position_m, self.rod_area_m2, self.params.travel_range_m)
+    }
+
     /// Evaluate at a given bypass open fraction instead of a position (the tabulated fast
-    /// path and the sensitivity study use this).
+    /// path and the sensitivity study use this), with the gas at its charge pressure.
     pub fn evaluate_at_open_fraction(&self, phi: f64, velocity_m_s: f64) -> DamperState {
+        self.solve(
+            phi,
+            self.params.gas.charge_pressure_pa,
+            velocity_m_s,
+            &self.oil,
+        )
+        .state
+    }
+
+    /// Oil state at `temperature_c`.
+    pub fn oil_at(&self, temperature_c: f64) -> OilState {
+        self.params.oil.at(temperature_c)
+    }
+
+    /// The full solution at `position_m`, `velocity_m_s` and oil `oil`.
+    pub fn solve_at(&self, position_m: f64, velocity_m_s: f64, oil: &OilState) -> VsaSolution {
+        self.solve(
+            self.bypass_open_fraction(position_m),
+            self.gas_pressure_pa(position_m),
+            velocity_m_s,
+            oil,
+        )
+    }
+
+    /// The model: both strokes, bypass open fraction `phi`, gauge gas pressure `p_gas`.
+    pub fn solve(&self, phi: f64, p_gas: f64, velocity_m_s: f64, oil: &OilState) -> VsaSolution {
         let p = &self.params;
-        let oil = &self.oil;
         let annulus = self.piston_area_m2 - self.rod_area_m2;
         let bypass = (phi > 0.0).then(|| p.bypass.orifice(phi));
         let speed = velocity_m_s.abs();
+        let p_cav = p.cavitation_pressure_abs_pa - ATMOSPHERIC_PRESSURE_PA;
         let mut st = DamperState {
             bypass_open_fraction: phi,
+            oil_temperature_c: oil.temperature_c,
             ..DamperState::default()
         };
-        let (p_reb, p_cmp);
-        if velocity_m_s > 0.0 {
+        let mut el = [ElementFlow::default(); 11];
+        let (p_reb, p_cmp, f_h, cav_drop);
+        let bypass_el = |s: &PathSolution| ElementFlow {
+            flow_m3_s: s.q_bypass_m3_s,
+            dp_pa: if s.q_bypass_m3_s > 0.0 { s.dp_pa } else { 0.0 },
+            area_m2: bypass.map_or(0.0, |b| b.area_m2),
+        };
+        // Below a picometre per second the piston is at rest: the flows there (< 1e-15
+        // m³/s) are far below what the solver's 1e-6 Pa tolerance resolves.
+        if speed < MIN_SPEED_M_S {
+            p_cmp = p_gas;
+            p_reb = p_gas;
+            f_h = 0.0;
+            cav_drop = 0.0;
+        } else if velocity_m_s > 0.0 {
             let q2 = annulus * speed;
             let q1 = self.rod_area_m2 * speed;
             let foot = solve_path(q1, &p.suction_orifice, &p.suction_valve, None, oil);
@@ -338,7 +565,23 @@ impl VsaDamper {
                     oil,
                 ),
             };
-            p_cmp = p.gas_pressure_pa - foot.dp_pa;
+            let [o, n, g] = notched_elements(
+                &piston,
+                &p.rebound_orifice,
+                &p.rebound_valve,
+                p.topology,
+                oil,
+            );
+            (el[0], el[1], el[2], el[3]) = (o, n, g, bypass_el(&piston));
+            let [so, sg] = check_elements(&foot, &p.suction_orifice, &p.suction_valve);
+            (el[9], el[10]) = (so, sg);
+            f_h = piston.dp_pa * annulus + foot.dp_pa * self.rod_area_m2;
+            cav_drop = foot.dp_pa;
+            // The compression chamber is refilled through the foot valve; it cannot fall
+            // below the cavitation pressure (the oil releases gas instead).
+            let unclamped = p_gas - foot.dp_pa;
+            st.cavitating = f64::from(u8::from(unclamped < p_cav));
+            p_cmp = unclamped.max(p_cav);
             p_reb = p_cmp + piston.dp_pa;
             st.piston_valve_flow_m3_s = piston.q_valve_m3_s;
             st.bypass_flow_m3_s = piston.q_bypass_m3_s;
@@ -361,30 +604,60 @@ impl VsaDamper {
                     oil,
                 ),
             };
-            p_cmp = p.gas_pressure_pa + foot.dp_pa;
-            p_reb = p_cmp - piston.dp_pa;
+            let [io, ig] = check_elements(&piston, &p.intake_orifice, &p.intake_valve);
+            (el[4], el[5], el[3]) = (io, ig, bypass_el(&piston));
+            let [o, n, g] = notched_elements(
+                &foot,
+                &p.compression_orifice,
+                &p.compression_valve,
+                p.topology,
+                oil,
+            );
+            (el[6], el[7], el[8]) = (o, n, g);
+            f_h = -piston.dp_pa * annulus - foot.dp_pa * self.rod_area_m2;
+            cav_drop = piston.dp_pa - foot.dp_pa;
+            p_cmp = p_gas + foot.dp_pa;
+            // The rebound chamber is refilled through the piston's intake path.
+            let unclamped = p_cmp - piston.dp_pa;
+            st.cavitating = f64::from(u8::from(unclamped < p_cav));
+            p_reb = unclamped.max(p_cav);
             st.piston_valve_flow_m3_s = -piston.q_valve_m3_s;
             st.bypass_flow_m3_s = -piston.q_bypass_m3_s;
             st.foot_valve_flow_m3_s = -q4;
             st.piston_valve_opening_m = piston.opening_m;
             st.foot_valve_opening_m = foot.opening_m;
         } else {
-            p_cmp = p.gas_pressure_pa;
-            p_reb = p.gas_pressure_pa;
+            p_cmp = p_gas;
+            p_reb = p_gas;
+            f_h = 0.0;
+            cav_drop = 0.0;
         }
         st.rebound_chamber_pressure_pa = p_reb;
         st.compression_chamber_pressure_pa = p_cmp;
-        st.reservoir_pressure_pa = p.gas_pressure_pa;
-        st.gas_force_n = -p.gas_pressure_pa * self.rod_area_m2;
+        st.rebound_chamber_abs_pressure_pa = p_reb + ATMOSPHERIC_PRESSURE_PA;
+        st.compression_chamber_abs_pressure_pa = p_cmp + ATMOSPHERIC_PRESSURE_PA;
+        st.reservoir_pressure_pa = p_gas;
+        st.gas_force_n = -p_gas * self.rod_area_m2;
         st.friction_force_n = p.friction.force_n(velocity_m_s);
         st.force_n = p_reb * annulus - p_cmp * self.piston_area_m2 + st.friction_force_n;
-        st
+        VsaSolution {
+            state: st,
+            elements: el,
+            hydraulic_force_n: f_h,
+            cavitation_drop_pa: cav_drop,
+        }
     }
 
-    /// Hydraulic force without gas and friction, N (what the tabulated path stores).
+    /// Hydraulic force without gas, friction and cavitation, N (what the tabulated path
+    /// stores), at this damper's oil temperature.
     pub fn hydraulic_force_n(&self, phi: f64, velocity_m_s: f64) -> f64 {
-        let s = self.evaluate_at_open_fraction(phi, velocity_m_s);
-        s.force_n - s.gas_force_n - s.friction_force_n
+        self.solve(
+            phi,
+            self.params.gas.charge_pressure_pa,
+            velocity_m_s,
+            &self.oil,
+        )
+        .hydraulic_force_n
     }
 
     /// Rod friction.
@@ -428,7 +701,25 @@ impl Damper for VsaDamper {
 
     #[inline]
     fn evaluate(&self, position_m: f64, velocity_m_s: f64) -> DamperState {
-        self.evaluate_at_open_fraction(self.bypass_open_fraction(position_m), velocity_m_s)
+        self.solve_at(position_m, velocity_m_s, &self.oil).state
+    }
+
+    fn evaluate_at_temperature(
+        &self,
+        position_m: f64,
+        velocity_m_s: f64,
+        oil_temperature_c: f64,
+    ) -> DamperState {
+        self.solve_at(position_m, velocity_m_s, &self.oil_at(oil_temperature_c))
+            .state
+    }
+
+    fn thermal(&self) -> Option<ThermalSpec> {
+        Some(self.params.thermal)
+    }
+
+    fn element_flows(&self, position_m: f64, velocity_m_s: f64) -> Option<[ElementFlow; 11]> {
+        Some(self.solve_at(position_m, velocity_m_s, &self.oil).elements)
     }
 
     fn travel_range_m(&self) -> Option<(f64, f64)> {

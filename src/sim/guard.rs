@@ -236,6 +236,17 @@ impl Guard {
                     "wheel spin beyond the vehicle speed's range: check the drive and brake torques, the wheel's spin inertia in the URDF and the tyre's longitudinal coefficients",
                 );
             }
+            if let Some(t) = c.damper_thermal
+                && (t.temperature_c.is_nan() || t.temperature_c > super::scenario::MAX_OIL_TEMP_C)
+            {
+                return fail(
+                    &l.id,
+                    "damper oil temperature [°C]",
+                    t.temperature_c,
+                    super::scenario::MAX_OIL_TEMP_C,
+                    "the damper overheats: seals and oil are not rated beyond (raise the cooling, thermal.air_speed_ratio, or shorten the run)",
+                );
+            }
             let q = c.suspension_travel_m;
             if q > l.bump_m || -q > l.rebound_m {
                 let limit = if q > 0.0 { l.bump_m } else { l.rebound_m };

@@ -106,13 +106,43 @@ pub struct RunSetup {
     pub road: RoadModel,
 }
 
-/// Dampers for each corner: `override_spec` for all, or each corner's own. VSA dampers use
-/// the tabulated fast path unless `exact`.
+/// Dampers for each corner: `override_spec` for all, or each corner's own, at the
+/// default oil temperature without heat. VSA dampers use the tabulated fast path unless
+/// `exact`.
 pub fn build_dampers(
     vehicle: &VehicleConfig,
     override_spec: Option<&DamperSpec>,
     exact: bool,
 ) -> Result<Vec<Arc<dyn Damper>>, VehicleError> {
+    build_dampers_hot(
+        vehicle,
+        override_spec,
+        exact,
+        &crate::vehicle::DamperHeat {
+            ambient_c: VEHICLE_OIL_TEMP_C,
+            initial_oil_c: VEHICLE_OIL_TEMP_C,
+            enabled: false,
+            convection: true,
+        },
+    )
+}
+
+/// [`build_dampers`] for a run whose oil temperature evolves as `heat` says: the exact
+/// models start at the initial oil temperature and the tables span every temperature the
+/// oil can reach (from the lower of ambient and start to [`scenario::MAX_OIL_TEMP_C`]).
+pub fn build_dampers_hot(
+    vehicle: &VehicleConfig,
+    override_spec: Option<&DamperSpec>,
+    exact: bool,
+    heat: &crate::vehicle::DamperHeat,
+) -> Result<Vec<Arc<dyn Damper>>, VehicleError> {
+    let t0 = heat.initial_oil_c;
+    let grid = TableGrid {
+        temperature_range_c: heat
+            .enabled
+            .then(|| (heat.ambient_c.min(t0), scenario::MAX_OIL_TEMP_C)),
+        ..TableGrid::default()
+    };
     let mut cache: Vec<(DamperSpec, Arc<dyn Damper>)> = Vec::new();
     let mut out = Vec::new();
     for c in &vehicle.corners {
@@ -122,19 +152,15 @@ pub fn build_dampers(
             continue;
         }
         let d: Arc<dyn Damper> = match &spec {
-            DamperSpec::Vsa { .. } if !exact => Arc::new(TabulatedVsa::new(
-                spec.load_vsa(VEHICLE_OIL_TEMP_C)?,
-                TableGrid::default(),
-            )),
+            DamperSpec::Vsa { .. } if !exact => {
+                Arc::new(TabulatedVsa::new(spec.load_vsa(t0)?, grid))
+            }
             DamperSpec::File(p)
                 if !exact && p.extension().is_some_and(|e| e == "toml") && is_vsa_file(p) =>
             {
-                Arc::new(TabulatedVsa::new(
-                    spec.load_vsa(VEHICLE_OIL_TEMP_C)?,
-                    TableGrid::default(),
-                ))
+                Arc::new(TabulatedVsa::new(spec.load_vsa(t0)?, grid))
             }
-            _ => Arc::from(load_damper(&spec, VEHICLE_OIL_TEMP_C)?),
+            _ => Arc::from(load_damper(&spec, t0)?),
         };
         cache.push((spec, d.clone()));
         out.push(d);
@@ -183,7 +209,12 @@ impl RunSetup {
             ),
             (None, None) => None,
         };
-        let dampers = build_dampers(&vehicle, spec.as_ref(), scenario.exact_damper)?;
+        let dampers = build_dampers_hot(
+            &vehicle,
+            spec.as_ref(),
+            scenario.exact_damper,
+            &scenario.damper_heat,
+        )?;
         let damper_name = match &spec {
             Some(s) => damper_label(s),
             None => damper_label(&vehicle.corners[0].damper),
@@ -303,6 +334,7 @@ impl Run {
                 &hold,
             )?;
         }
+        world.set_damper_heat(s.damper_heat);
         let v0 = s.speed.target_m_s(0.0);
         if !v.is_guided() {
             world.set_forward_speed(v0);
@@ -663,7 +695,7 @@ pub fn columns(corners: &[CornerId]) -> Vec<String> {
 }
 
 /// Per-corner column suffixes, in the order of [`row`].
-pub const CORNER_COLUMNS: [&str; 16] = [
+pub const CORNER_COLUMNS: [&str; 19] = [
     "suspension_travel_m",
     "damper_position_m",
     "damper_velocity_m_s",
@@ -680,6 +712,9 @@ pub const CORNER_COLUMNS: [&str; 16] = [
     "wheel_spin_rad_s",
     "road_height_m",
     "damper_power_w",
+    "oil_temp_c",
+    "damper_cavitating",
+    "damper_heat_rejected_j",
 ];
 
 /// One CSV row of a sample.
@@ -715,6 +750,10 @@ pub fn row(s: &Sample) -> Vec<f64> {
             c.wheel_spin_rad_s,
             c.road_height_m,
             c.damper_power_w,
+            c.damper_thermal
+                .map_or(c.damper.oil_temperature_c, |t| t.temperature_c),
+            c.damper.cavitating,
+            c.damper_thermal.map_or(0.0, |t| t.heat_rejected_j),
         ]);
     }
     r

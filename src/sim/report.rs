@@ -30,6 +30,18 @@ struct CornerAcc {
     energy_j: f64,
     force: SignalStats,
     vel: SignalStats,
+    /// Oil temperature at the window's first and last sample, its maximum, and the heat
+    /// rejected so far at both ends (thermal model on).
+    oil: Option<OilAcc>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct OilAcc {
+    start_c: f64,
+    end_c: f64,
+    max_c: f64,
+    rejected_start_j: f64,
+    rejected_end_j: f64,
 }
 
 /// Everything the metrics need, accumulated sample by sample at the full step rate in
@@ -155,6 +167,19 @@ impl MetricsAccumulator {
                 a.in_span_steps += 1;
             }
             a.energy_j += c.damper_power_w * dt;
+            if let Some(t) = c.damper_thermal {
+                let o = a.oil.get_or_insert(OilAcc {
+                    // The state after this first step, less this step's share.
+                    start_c: t.temperature_c,
+                    end_c: t.temperature_c,
+                    max_c: t.temperature_c,
+                    rejected_start_j: t.heat_rejected_j,
+                    rejected_end_j: t.heat_rejected_j,
+                });
+                o.end_c = t.temperature_c;
+                o.max_c = o.max_c.max(t.temperature_c);
+                o.rejected_end_j = t.heat_rejected_j;
+            }
             a.force.push(c.damper.force_n);
             a.vel.push(c.damper_velocity_m_s);
         }
@@ -442,15 +467,31 @@ pub fn run_metrics(setup: &RunSetup, r: &RunResult) -> Value {
                 "damper_position_max_m": c.pos.max(),
             }),
         );
-        da.insert(
-            id.as_str().into(),
-            json!({
-                "energy_dissipated_j": c.energy_j,
-                "peak_force_n": c.force.peak_abs(),
-                "rms_velocity_m_s": c.vel.rms(),
-                "peak_velocity_m_s": c.vel.peak_abs(),
-            }),
-        );
+        let mut dj = json!({
+            "energy_dissipated_j": c.energy_j,
+            "peak_force_n": c.force.peak_abs(),
+            "rms_velocity_m_s": c.vel.rms(),
+            "peak_velocity_m_s": c.vel.peak_abs(),
+        });
+        if let (Some(o), Some(th)) = (c.oil, setup.dampers.get(k).and_then(|d| d.thermal())) {
+            let m = dj.as_object_mut().expect("object");
+            m.insert("oil_temp_start_c".into(), json!(o.start_c));
+            m.insert("oil_temp_end_c".into(), json!(o.end_c));
+            m.insert("oil_temp_max_c".into(), json!(o.max_c));
+            m.insert(
+                "heat_rejected_j".into(),
+                json!(o.rejected_end_j - o.rejected_start_j),
+            );
+            m.insert(
+                "heat_capacity_j_per_k".into(),
+                json!(th.heat_capacity_j_per_k),
+            );
+            m.insert(
+                "thermal_window".into(),
+                json!("oil temperatures, energy and heat over the metrics window, from its first sample (after that step) to its last"),
+            );
+        }
+        da.insert(id.as_str().into(), dj);
     }
     let total_energy: f64 = a.corners.iter().map(|c| c.energy_j).sum();
     json!({

@@ -31,11 +31,28 @@ struct RawScenario {
     csv_rate_hz: f64,
     #[serde(default)]
     exact_damper: bool,
+    #[serde(default = "default_ambient")]
+    ambient_temp_c: f64,
+    #[serde(default)]
+    oil_temp_start_c: Option<f64>,
+    #[serde(default = "default_true")]
+    damper_heat: bool,
+    #[serde(default = "default_true")]
+    damper_convection: bool,
     speed: SpeedProgram,
     #[serde(default)]
     steering: Option<RawSteering>,
 }
 
+fn default_ambient() -> f64 {
+    20.0
+}
+fn default_true() -> bool {
+    true
+}
+/// Highest oil temperature a run may reach, °C: damper seals and oils are rated to about
+/// 120–150 °C; beyond, the run stops with an error (the tabulated damper ends here too).
+pub const MAX_OIL_TEMP_C: f64 = 160.0;
 fn default_dt() -> f64 {
     0.001
 }
@@ -128,6 +145,10 @@ pub struct Scenario {
     pub csv_rate_hz: f64,
     /// Use the exact damper solve instead of the tabulated fast path.
     pub exact_damper: bool,
+    /// The dampers' oil temperature: ambient air, start, heat and convection on or off
+    /// (keys `ambient_temp_c`, default 20; `oil_temp_start_c`, default ambient;
+    /// `damper_heat`, default true; `damper_convection`, default true).
+    pub damper_heat: crate::vehicle::DamperHeat,
     /// Speed program.
     pub speed: SpeedProgram,
     /// Steering program (the path needs the vehicle width: resolved at run time).
@@ -533,6 +554,27 @@ impl Scenario {
             },
             csv_rate_hz: csv_rate,
             exact_damper: raw.exact_damper,
+            damper_heat: {
+                let ambient = range(
+                    "ambient_temp_c",
+                    raw.ambient_temp_c,
+                    -40.0,
+                    50.0,
+                    "air temperatures cars are driven in",
+                )?;
+                crate::vehicle::DamperHeat {
+                    ambient_c: ambient,
+                    initial_oil_c: range(
+                        "oil_temp_start_c",
+                        raw.oil_temp_start_c.unwrap_or(ambient),
+                        -40.0,
+                        MAX_OIL_TEMP_C - 10.0,
+                        "a damper's oil from a cold start to hot",
+                    )?,
+                    enabled: raw.damper_heat,
+                    convection: raw.damper_convection,
+                }
+            },
             speed: raw.speed,
             steering,
         })

@@ -294,6 +294,7 @@ pub fn layout(spec: &LayoutSpec) -> Node {
                 "compression_pressure_mpa",
             ),
             ("bypass open fraction [-]", &DAMPER, "bypass_open_fraction"),
+            ("oil temperature [°C]", &DAMPER, "oil_temp_c"),
         ],
     ));
     tabs.push(axle_tab(
@@ -389,10 +390,10 @@ mod tests {
         let quarter = layout(&spec(&["qc"], &["vsa"]));
         assert_eq!(count(&full, "3D"), 1);
         assert_eq!(count(&full, "TextDocument"), 1);
-        // overview 4 + four corner tabs of 6 + internals 6 + tyres 8 + handling 6.
-        assert_eq!(count(&full, "TimeSeries"), 4 + 24 + 6 + 8 + 6);
-        // overview 4 + internals 3 + tyres 4 + handling 6; no per-corner tab.
-        assert_eq!(count(&quarter, "TimeSeries"), 4 + 3 + 4 + 6);
+        // overview 4 + four corner tabs of 6 + internals 8 + tyres 8 + handling 6.
+        assert_eq!(count(&full, "TimeSeries"), 4 + 24 + 8 + 8 + 6);
+        // overview 4 + internals 4 + tyres 4 + handling 6; no per-corner tab.
+        assert_eq!(count(&quarter, "TimeSeries"), 4 + 4 + 4 + 6);
     }
 
     #[test]

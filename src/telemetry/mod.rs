@@ -295,6 +295,7 @@ pub(crate) const DAMPER: Group = Group {
             "compression_pressure_mpa",
             0.2,
         ),
+        ("{c}_oil_temp_c", 1.0, "oil_temp_c", 2.0),
     ],
     per_corner: true,
 };
@@ -966,6 +967,10 @@ impl Observer for RunTrace {
             cs.iter()
                 .map(|c| c.damper.compression_chamber_pressure_pa * 1e-6),
         );
+        d.extend(cs.iter().map(|c| {
+            c.damper_thermal
+                .map_or(c.damper.oil_temperature_c, |t| t.temperature_c)
+        }));
         let t = &mut v[1];
         t.extend(cs.iter().map(|c| c.tire.fz_n));
         t.extend(cs.iter().map(|c| c.tire.fx_n));

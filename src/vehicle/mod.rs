@@ -8,7 +8,7 @@ pub mod urdf;
 mod world;
 
 pub use config::{CornerConfig, CornerId, SuspensionGeometry, VehicleConfig};
-pub use world::{CornerInputs, CornerOutput, Ground, StepOutput, VehicleWorld};
+pub use world::{CornerInputs, CornerOutput, DamperHeat, Ground, StepOutput, VehicleWorld};
 
 /// Errors from loading or running a vehicle.
 #[derive(Debug, thiserror::Error)]

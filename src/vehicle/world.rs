@@ -31,7 +31,7 @@ use super::VehicleError;
 use super::config::{CornerId, VehicleConfig};
 use super::urdf::{BuiltModel, UrdfJointKind, build};
 use crate::contact::Contact;
-use crate::damper::{Damper, DamperState};
+use crate::damper::{Damper, DamperState, ThermalSpec, ThermalState};
 use crate::road::Road;
 use crate::tire::{self, ContactKinematics, TireForces, TireState};
 
@@ -90,6 +90,9 @@ pub struct CornerOutput {
     pub wheel_center_m: [f64; 3],
     /// Power dissipated by the damper (hydraulic force × velocity), W.
     pub damper_power_w: f64,
+    /// The damper's thermal state after the step (oil temperature, energy and heat so
+    /// far); `None` for dampers without a thermal model or with it off.
+    pub damper_thermal: Option<ThermalState>,
 }
 
 /// Outputs of a step.
@@ -144,6 +147,22 @@ struct Corner {
     tire_state: TireState,
     /// The tyre's effective rolling radius at the last step with load, m.
     rolling_radius_m: f64,
+    /// The damper's lumped thermal model and state, when it has one and it is on.
+    thermal: Option<(ThermalSpec, ThermalState)>,
+}
+
+/// How the dampers' oil temperature evolves in a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DamperHeat {
+    /// Ambient air temperature, °C.
+    pub ambient_c: f64,
+    /// Oil temperature at the start, °C.
+    pub initial_oil_c: f64,
+    /// `false`: the oil stays at its initial temperature (the dampers' heat is not
+    /// modelled).
+    pub enabled: bool,
+    /// `false`: no heat leaves the damper (adiabatic; for energy-balance checks).
+    pub convection: bool,
 }
 
 impl Corner {
@@ -189,6 +208,8 @@ pub struct VehicleWorld {
     body_names: Vec<(RigidBodyHandle, String)>,
     /// Every rapier joint by URDF name, in name order (for the constraint check).
     joint_list: Vec<(String, ImpulseJointHandle)>,
+    /// Damper heat, when on.
+    heat: Option<DamperHeat>,
 }
 
 /// Rapier solver iterations used for the vehicle (joint accuracy against cost; see the
@@ -286,6 +307,7 @@ impl VehicleWorld {
                     cfg_index: i,
                     tire_state: TireState::default(),
                     rolling_radius_m: c.tire.unloaded_radius_m,
+                    thermal: None,
                 }
             })
             .collect();
@@ -325,6 +347,7 @@ impl VehicleWorld {
             time_s: 0.0,
             body_names,
             joint_list,
+            heat: None,
         }
     }
 
@@ -422,6 +445,7 @@ impl VehicleWorld {
             corners.push(co);
         }
         self.anti_roll_bars(&arb);
+        self.damper_heat(&mut corners, dt);
         for (ci, co) in corners.iter_mut().enumerate() {
             let (center, contact) = self.tyre_contact(ci, ground);
             self.tyre_and_wheel(ci, center, &contact, input(ci), dt, co);
@@ -463,7 +487,10 @@ impl VehicleWorld {
         let mr = cfg.motion_ratio;
         let x_d = c.damper_center_m + cfg.piston_offset_m - mr * q;
         let v_d = -mr * qd;
-        let ds = c.damper.evaluate(x_d, v_d);
+        let ds = match &c.thermal {
+            Some((_, t)) => c.damper.evaluate_at_temperature(x_d, v_d, t.temperature_c),
+            None => c.damper.evaluate(x_d, v_d),
+        };
         let spring = cfg.spring_preload_n + cfg.spring_rate_n_m * mr * q;
         let stop = if q > cfg.bump_stop_clearance_m {
             cfg.stop_rate_n_m * (q - cfg.bump_stop_clearance_m)
@@ -488,6 +515,41 @@ impl VehicleWorld {
             ..CornerOutput::default()
         };
         (co, (q, axis, p2, b1, b2))
+    }
+
+    /// Stage 3a: the dampers' oil temperature: each step's dissipated power heats oil and
+    /// tubes, convection to the air (with the vehicle's speed) cools them
+    /// ([`crate::damper::ThermalState`]); the next step's damper forces use it.
+    fn damper_heat(&mut self, corners: &mut [CornerOutput], dt: f64) {
+        let Some(heat) = self.heat else {
+            return;
+        };
+        let speed = self.world.bodies[self.chassis].linvel().length();
+        for (c, co) in self.corners.iter_mut().zip(corners.iter_mut()) {
+            if let Some((spec, state)) = &mut c.thermal {
+                let g = if heat.convection {
+                    spec.conductance_w_k(speed)
+                } else {
+                    0.0
+                };
+                state.step(spec, co.damper_power_w, heat.ambient_c, g, dt);
+                co.damper_thermal = Some(*state);
+            }
+        }
+    }
+
+    /// Set how the dampers' oil temperature evolves, from the start state.
+    pub fn set_damper_heat(&mut self, heat: DamperHeat) {
+        self.heat = heat.enabled.then_some(heat);
+        for c in &mut self.corners {
+            c.thermal = if heat.enabled {
+                c.damper
+                    .thermal()
+                    .map(|spec| (spec, ThermalState::new(heat.initial_oil_c)))
+            } else {
+                None
+            };
+        }
     }
 
     /// Stage 3: anti-roll bars: F = k (q_left − q_right) pushes the more compressed wheel
