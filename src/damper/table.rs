@@ -3,9 +3,12 @@
 //! The force depends on position only through the bypass open fraction `φ(x)`, which is
 //! cheap and exact. The hydraulic force `F_h(φ, v)` is tabulated per stroke on a grid
 //! uniform in `φ` and `sinh`-spaced in `|v|` (dense near zero, where the valves open),
-//! and interpolated bilinearly; gas force and friction are added exactly. Beyond the
+//! and interpolated bilinearly (trilinearly with a temperature axis); gas force, friction
+//! and the cavitation floor are added exactly. Beyond the
 //! table's speed range the last segment is extended linearly. The accuracy over the
 //! operating range is checked against the exact solve in `tests/damper_table.rs`.
+
+use std::sync::OnceLock;
 
 use super::thermal::ThermalSpec;
 use super::vsa::{ATMOSPHERIC_PRESSURE_PA, VsaDamper};
@@ -59,9 +62,10 @@ pub struct TabulatedVsa {
     t_fine_c: f64,
     k_fine: f64,
     nt: usize,
-    /// `[temperature][stroke][phi][speed]` flattened; stroke 0 = rebound, 1 =
-    /// compression; per node the hydraulic force magnitude and the cavitation drop.
-    data: Vec<[f64; 2]>,
+    /// Per temperature node, `[stroke][phi][speed]` flattened (stroke 0 = rebound, 1 =
+    /// compression): the hydraulic force magnitude and the cavitation drop. Built on first
+    /// use, so that a run only pays for the temperatures its oil reaches.
+    nodes: Vec<OnceLock<Box<[[f64; 2]]>>>,
 }
 
 impl TabulatedVsa {
@@ -85,30 +89,7 @@ impl TabulatedVsa {
         } else {
             1
         };
-        let node_c = |k: usize| {
-            let k = k as f64;
-            if k <= k_fine {
-                lo + k * 0.5 * dt_c
-            } else {
-                t_fine_c + (k - k_fine) * dt_c
-            }
-        };
-        let np = grid.open_fraction_points;
-        let p_gas = exact.params().gas.charge_pressure_pa;
-        let mut data = Vec::with_capacity(nt * 2 * np * (n + 1));
-        for it in 0..nt {
-            let oil = exact.oil_at(node_c(it));
-            for sign in [1.0, -1.0] {
-                for ip in 0..np {
-                    let phi = ip as f64 / (np - 1) as f64;
-                    for &s in &speeds {
-                        let sol = exact.solve(phi, p_gas, sign * s, &oil);
-                        data.push([sign * sol.hydraulic_force_n, sol.cavitation_drop_pa]);
-                    }
-                }
-            }
-        }
-        Self {
+        let t = Self {
             exact,
             grid,
             sinh_stretch,
@@ -118,8 +99,56 @@ impl TabulatedVsa {
             t_fine_c,
             k_fine,
             nt,
-            data,
+            nodes: (0..nt).map(|_| OnceLock::new()).collect(),
+        };
+        // The start temperature's neighbours are built now, not in the first step.
+        let own_k = t.coordinate(own).floor() as usize;
+        for k in own_k..(own_k + 2).min(t.nt) {
+            t.node(k);
         }
+        t
+    }
+
+    /// Temperature of node `k`, °C.
+    fn node_c(&self, k: usize) -> f64 {
+        let k = k as f64;
+        if k <= self.k_fine {
+            self.t0_c + k * 0.5 * self.dt_c
+        } else {
+            self.t_fine_c + (k - self.k_fine) * self.dt_c
+        }
+    }
+
+    /// Fractional node index of `temperature_c`, clamped to the table.
+    #[inline]
+    fn coordinate(&self, temperature_c: f64) -> f64 {
+        if temperature_c < self.t_fine_c {
+            (temperature_c - self.t0_c) / (0.5 * self.dt_c)
+        } else {
+            self.k_fine + (temperature_c - self.t_fine_c) / self.dt_c
+        }
+        .clamp(0.0, (self.nt - 1) as f64)
+    }
+
+    /// The data of temperature node `k`, built on first use.
+    #[inline]
+    fn node(&self, k: usize) -> &[[f64; 2]] {
+        self.nodes[k].get_or_init(|| {
+            let (n, np) = (self.grid.speed_intervals, self.grid.open_fraction_points);
+            let oil = self.exact.oil_at(self.node_c(k));
+            let p_gas = self.exact.params().gas.charge_pressure_pa;
+            let mut data = Vec::with_capacity(2 * np * (n + 1));
+            for sign in [1.0, -1.0] {
+                for ip in 0..np {
+                    let phi = ip as f64 / (np - 1) as f64;
+                    for &s in &self.speeds {
+                        let sol = self.exact.solve(phi, p_gas, sign * s, &oil);
+                        data.push([sign * sol.hydraulic_force_n, sol.cavitation_drop_pa]);
+                    }
+                }
+            }
+            data.into_boxed_slice()
+        })
     }
 
     /// The exact model behind the table.
@@ -162,18 +191,14 @@ impl TabulatedVsa {
         let j = (pu as usize).min(np - 2);
         let w = pu - j as f64;
         let stroke = usize::from(velocity_m_s < 0.0);
-        let tu = if temperature_c < self.t_fine_c {
-            (temperature_c - self.t0_c) / (0.5 * self.dt_c)
-        } else {
-            self.k_fine + (temperature_c - self.t_fine_c) / self.dt_c
-        }
-        .clamp(0.0, (self.nt - 1) as f64);
+        let tu = self.coordinate(temperature_c);
         let k = (tu as usize).min(self.nt.saturating_sub(2));
         let wt = if self.nt > 1 { tu - k as f64 } else { 0.0 };
         let plane = |kk: usize| {
+            let data = self.node(kk);
             let row = |jj: usize| {
-                let base = ((kk * 2 + stroke) * np + jj) * (n + 1) + i;
-                let (a, b) = (self.data[base], self.data[base + 1]);
+                let base = (stroke * np + jj) * (n + 1) + i;
+                let (a, b) = (data[base], data[base + 1]);
                 [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
             };
             let (r0, r1) = (row(j), row(j + 1));

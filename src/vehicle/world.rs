@@ -210,6 +210,8 @@ pub struct VehicleWorld {
     joint_list: Vec<(String, ImpulseJointHandle)>,
     /// Damper heat, when on.
     heat: Option<DamperHeat>,
+    /// The road's travel under the model at the last step, m.
+    prev_travel_m: Option<f64>,
 }
 
 /// Rapier solver iterations used for the vehicle (joint accuracy against cost; see the
@@ -348,6 +350,7 @@ impl VehicleWorld {
             body_names,
             joint_list,
             heat: None,
+            prev_travel_m: None,
         }
     }
 
@@ -445,7 +448,15 @@ impl VehicleWorld {
             corners.push(co);
         }
         self.anti_roll_bars(&arb);
-        self.damper_heat(&mut corners, dt);
+        // Air speed past the dampers: the chassis' own, plus the road's travel under a
+        // guided (quarter-car) model that does not move forward itself.
+        let travel = match ground {
+            Ground::Road { travel_m, .. } => travel_m,
+            Ground::Posts(_) => 0.0,
+        };
+        let travel_speed = (travel - self.prev_travel_m.replace(travel).unwrap_or(travel)) / dt;
+        let speed = self.world.bodies[self.chassis].linvel().length() + travel_speed.abs();
+        self.damper_heat(&mut corners, speed, dt);
         for (ci, co) in corners.iter_mut().enumerate() {
             let (center, contact) = self.tyre_contact(ci, ground);
             self.tyre_and_wheel(ci, center, &contact, input(ci), dt, co);
@@ -520,11 +531,10 @@ impl VehicleWorld {
     /// Stage 3a: the dampers' oil temperature: each step's dissipated power heats oil and
     /// tubes, convection to the air (with the vehicle's speed) cools them
     /// ([`crate::damper::ThermalState`]); the next step's damper forces use it.
-    fn damper_heat(&mut self, corners: &mut [CornerOutput], dt: f64) {
+    fn damper_heat(&mut self, corners: &mut [CornerOutput], speed: f64, dt: f64) {
         let Some(heat) = self.heat else {
             return;
         };
-        let speed = self.world.bodies[self.chassis].linvel().length();
         for (c, co) in self.corners.iter_mut().zip(corners.iter_mut()) {
             if let Some((spec, state)) = &mut c.thermal {
                 let g = if heat.convection {

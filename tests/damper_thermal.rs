@@ -1,0 +1,114 @@
+//! The dampers' thermal state in vehicle runs, against conservation of energy: with
+//! convection off, the heat stored in oil and tubes, C·ΔT, equals the work the damper
+//! absorbed, ∫F·v dt from the time series, less the gas spring's (conservative) work,
+//! written out here from the polytropic law. With convection on, stored + rejected =
+//! dissipated, and the oil warms towards ambient + P/G, never past it.
+
+mod common;
+
+use common::{ok, params};
+use vsasim::damper::ATMOSPHERIC_PRESSURE_PA;
+
+fn csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn adiabatic_damper_stores_the_work_it_absorbs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    ok(&[
+        "run",
+        "scenarios/quarter_car_iso_c.toml",
+        "--set",
+        "damper_convection=false",
+        "--set",
+        "csv_rate_hz=1000",
+        "--set",
+        "duration_s=20",
+        "--out",
+        out,
+    ]);
+    let (h, rows) = csv(&dir.path().join("timeseries.csv"));
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (t, f, v, x, temp) = (
+        col("time_s"),
+        col("fl_damper_force_n"),
+        col("fl_damper_velocity_m_s"),
+        col("fl_damper_position_m"),
+        col("fl_oil_temp_c"),
+    );
+    // Work absorbed, rectangle rule on every step (the CSV holds every step at 1 kHz).
+    let dt = rows[1][t] - rows[0][t];
+    let work: f64 = rows.iter().map(|r| r[f] * r[v] * dt).sum();
+    // The gas spring's work, from the polytropic law: ∫ F_gas dx = −∫ p_gauge A_g dx.
+    let p = params();
+    let a_g = std::f64::consts::PI * p.rod_diameter_m.powi(2) / 4.0;
+    let g = p.gas;
+    let p_gauge = |x: f64| {
+        let vol = g.volume_m3 + a_g * (x - g.reference_position_m);
+        (g.charge_pressure_pa + ATMOSPHERIC_PRESSURE_PA)
+            * (g.volume_m3 / vol).powf(g.polytropic_index)
+            - ATMOSPHERIC_PRESSURE_PA
+    };
+    let gas_work: f64 = rows.iter().map(|r| -p_gauge(r[x]) * a_g * r[v] * dt).sum();
+    let dissipated = work - gas_work;
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("metrics.json")).unwrap())
+            .unwrap();
+    let c = &m["damper"]["corners"]["fl"];
+    let cap = c["heat_capacity_j_per_k"].as_f64().unwrap();
+    let stored = cap * (rows.last().unwrap()[temp] - 20.0);
+    println!(
+        "absorbed {work:.1} J, gas {gas_work:.2} J, dissipated {dissipated:.1} J, stored C·ΔT {stored:.1} J"
+    );
+    assert!(dissipated > 100.0);
+    assert!((stored / dissipated - 1.0).abs() < 0.005);
+    // Adiabatic: nothing rejected, and the metrics window's balance holds.
+    assert!(c["heat_rejected_j"].as_f64().unwrap().abs() < 1e-9);
+    let window_store = cap
+        * (c["oil_temp_end_c"].as_f64().unwrap() - c["oil_temp_start_c"].as_f64().unwrap());
+    let e = c["energy_dissipated_j"].as_f64().unwrap();
+    assert!((window_store / e - 1.0).abs() < 0.005, "{window_store} vs {e}");
+}
+
+#[test]
+fn convection_rejects_heat_and_the_oil_stays_below_its_steady_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    ok(&[
+        "run",
+        "scenarios/quarter_car_iso_c.toml",
+        "--set",
+        "oil_temp_start_c=70",
+        "--set",
+        "ambient_temp_c=10",
+        "--out",
+        out,
+    ]);
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("metrics.json")).unwrap())
+            .unwrap();
+    let c = &m["damper"]["corners"]["fl"];
+    let f = |k: &str| c[k].as_f64().unwrap();
+    // Hot oil at speed in cool air: the tube rejects more than the road puts in.
+    assert!(f("heat_rejected_j") > 0.0);
+    let stored = f("heat_capacity_j_per_k") * (f("oil_temp_end_c") - f("oil_temp_start_c"));
+    let balance = f("energy_dissipated_j") - f("heat_rejected_j");
+    assert!(
+        (stored - balance).abs() < 0.01 * f("energy_dissipated_j"),
+        "{stored} vs {balance}"
+    );
+    assert!(f("oil_temp_max_c") <= 70.0 + 1e-9);
+}
