@@ -242,3 +242,85 @@ fn bad_vehicle_files_name_the_file_element_and_value() {
         );
     }
 }
+
+/// Reference: the lever rule and the wheel rate. A symmetric payload Δm at distance a
+/// behind the front axle loads each front wheel by Δm·g·(L − a)/(2L) and each rear one by
+/// Δm·g·a/(2L); the wheel sinks by that over its wheel rate (the tyre's deflection does
+/// not move the piston), and the piston by the motion ratio times that. Anti-roll bars
+/// do not act in a symmetric case.
+#[test]
+fn load_cases_move_the_pistons_as_the_lever_rule_says() {
+    let out = ok(&["vehicle", "info", "vehicles/compact_sedan", "--json"]);
+    let s: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let cfg =
+        vsasim::vehicle::VehicleConfig::load(&root().join("vehicles/compact_sedan/vehicle.toml"))
+            .unwrap();
+    let case = cfg
+        .load_cases
+        .iter()
+        .find(|c| c.name == "two_adults")
+        .unwrap();
+    let lc = s["load_cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "two_adults")
+        .unwrap();
+    let l = s["wheelbase_m"].as_f64().unwrap();
+    // The chassis frame's origin is the sprung CoM (1.371 m behind the front axle).
+    let cg_x = s["cg_behind_front_axle_m"].as_f64().unwrap();
+    assert!(cfg.corners[0].id.is_front());
+    for (id, front) in [("fl", true), ("rl", false)] {
+        let c = &s["corners"][id];
+        let (rate, mr) = (
+            c["wheel_rate_n_m"].as_f64().unwrap(),
+            c["motion_ratio"].as_f64().unwrap(),
+        );
+        let mut load = 0.0;
+        for it in &case.items {
+            // Behind the front axle: the sprung CoM's distance less the item's x (forward +).
+            let a = cg_x - it.cg_m[0];
+            let share = if front { (l - a) / l } else { a / l };
+            load += it.mass_kg * 9.81 * share / 2.0;
+        }
+        let expected_mm = -mr * load / rate * 1e3;
+        let got = lc["piston_offset_from_groove_center_mm"][id]
+            .as_f64()
+            .unwrap();
+        println!("{id}: piston {got:.2} mm, lever rule {expected_mm:.2} mm");
+        assert!(
+            (got / expected_mm - 1.0).abs() < 0.05,
+            "{id}: {got} vs {expected_mm}"
+        );
+    }
+    // A run names its load case; an unknown one is an error that lists the file's.
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("r");
+    ok(&[
+        "run",
+        "scenarios/comfort_iso_b_60kph.toml",
+        "--load-case",
+        "fully_laden",
+        "--set",
+        "duration_s=1",
+        "--out",
+        o.to_str().unwrap(),
+    ]);
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(o.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["load_case"], "fully_laden");
+    let bad = vsasim(&[
+        "run",
+        "scenarios/comfort_iso_b_60kph.toml",
+        "--load-case",
+        "roof_box",
+        "--out",
+        o.to_str().unwrap(),
+    ]);
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("roof_box") && err.contains("two_adults"),
+        "{err}"
+    );
+}

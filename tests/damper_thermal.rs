@@ -77,10 +77,13 @@ fn adiabatic_damper_stores_the_work_it_absorbs() {
     assert!((stored / dissipated - 1.0).abs() < 0.005);
     // Adiabatic: nothing rejected, and the metrics window's balance holds.
     assert!(c["heat_rejected_j"].as_f64().unwrap().abs() < 1e-9);
-    let window_store = cap
-        * (c["oil_temp_end_c"].as_f64().unwrap() - c["oil_temp_start_c"].as_f64().unwrap());
+    let window_store =
+        cap * (c["oil_temp_end_c"].as_f64().unwrap() - c["oil_temp_start_c"].as_f64().unwrap());
     let e = c["energy_dissipated_j"].as_f64().unwrap();
-    assert!((window_store / e - 1.0).abs() < 0.005, "{window_store} vs {e}");
+    assert!(
+        (window_store / e - 1.0).abs() < 0.005,
+        "{window_store} vs {e}"
+    );
 }
 
 #[test]

@@ -22,6 +22,10 @@ pub struct CompareArgs {
         default_value = "vsa,passive_soft,passive_hard"
     )]
     dampers: Vec<String>,
+    /// Load case of the vehicle (a `[load_cases.NAME]` of its vehicle.toml), overriding
+    /// the scenario's `load_case`.
+    #[arg(long)]
+    load_case: Option<String>,
     /// Override a scenario key for every run.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
@@ -101,7 +105,10 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
             );
         }
     }
-    let scenario = Scenario::load(&a.scenario, &a.set)?;
+    let mut scenario = Scenario::load(&a.scenario, &a.set)?;
+    if let Some(case) = &a.load_case {
+        scenario.load_case = Some(case.clone());
+    }
     let mut setups = Vec::new();
     for d in &a.dampers {
         setups.push(

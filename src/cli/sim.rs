@@ -8,7 +8,7 @@ use super::{check_positive, write_csv};
 use crate::damper::DamperSpec;
 use crate::output::OutputDir;
 use crate::road::{load_road, sample_tracks};
-use crate::sim::statics::{RigExcitation, rig, settle_statics};
+use crate::sim::statics::{RigExcitation, rig};
 use crate::sim::{CsvObserver, Observer, RunSetup, Scenario, build_dampers, run};
 use crate::vehicle::{CornerId, VehicleConfig};
 
@@ -19,6 +19,10 @@ pub struct RunArgs {
     /// Damper on every corner: vsa, passive_soft, passive_hard, linear:N_S_PER_M, or a file.
     #[arg(long)]
     damper: Option<String>,
+    /// Load case of the vehicle (a `[load_cases.NAME]` of its vehicle.toml), overriding
+    /// the scenario's `load_case`.
+    #[arg(long)]
+    load_case: Option<String>,
     /// Override a scenario key, e.g. --set duration_s=5 --set speed.speed_kph=40.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
@@ -95,7 +99,10 @@ fn vehicle_path(p: &std::path::Path) -> PathBuf {
 pub const RUN_OUTPUTS: [&str; 2] = ["metrics.json", "timeseries.csv"];
 
 pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
-    let scenario = Scenario::load(&a.scenario, &a.set)?;
+    let mut scenario = Scenario::load(&a.scenario, &a.set)?;
+    if let Some(case) = &a.load_case {
+        scenario.load_case = Some(case.clone());
+    }
     let setup = RunSetup::load(scenario, a.damper.as_deref())?;
     let record_every = a.telemetry.every(setup.scenario.dt_s)?;
     let out = OutputDir::prepare(&a.out, &RUN_OUTPUTS, &[])?;
@@ -248,7 +255,7 @@ pub fn road_cmd(a: &RoadArgs) -> anyhow::Result<()> {
 pub fn vehicle_cmd(c: &VehicleCommand) -> anyhow::Result<()> {
     let VehicleCommand::Info(a) = c;
     let cfg = VehicleConfig::load(&vehicle_path(&a.vehicle))?;
-    let s = settle_statics(&cfg, None, 3.0)?;
+    let s = crate::sim::statics::settle_statics_with_load_cases(&cfg, None, 3.0)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&s)?);
     } else {
@@ -284,8 +291,41 @@ pub fn vehicle_cmd(c: &VehicleCommand) -> anyhow::Result<()> {
                 c.piston_offset_from_groove_center_mm
             );
         }
+        if !s.load_cases.is_empty() {
+            let ids: Vec<&String> = s.corners.keys().collect();
+            println!(
+                "load cases (payload on the file's masses): piston offset from the groove centre [mm], + extension; the bypass is open within ±{} mm",
+                open_half_span_mm(&cfg)
+            );
+            print!("{:>14} {:>9} {:>9} {:>7}", "", "payload", "mass", "CoM x");
+            for id in &ids {
+                print!(" {id:>7}");
+            }
+            println!();
+            for lc in &s.load_cases {
+                print!(
+                    "{:>14} {:7.0}kg {:7.0}kg {:6.3}m",
+                    lc.name, lc.payload_kg, lc.total_mass_kg, lc.cg_behind_front_axle_m
+                );
+                for id in &ids {
+                    print!(" {:7.1}", lc.piston_offset_from_groove_center_mm[*id]);
+                }
+                println!();
+            }
+        }
     }
     Ok(())
+}
+
+/// Half-width of the bypass-open piston positions of the vehicle's first damper, mm, as
+/// text ("?" for a damper without grooves).
+fn open_half_span_mm(cfg: &VehicleConfig) -> String {
+    build_dampers(cfg, None, false)
+        .ok()
+        .and_then(|d| d.first().and_then(|d| d.bypass_span_m()))
+        .map_or("?".into(), |(lo, hi)| {
+            format!("{:.0}", 0.5 * (hi - lo) * 1e3)
+        })
 }
 
 pub fn rig_cmd(a: &RigArgs) -> anyhow::Result<()> {

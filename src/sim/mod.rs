@@ -198,7 +198,10 @@ pub fn damper_label(spec: &DamperSpec) -> String {
 impl RunSetup {
     /// Load a scenario's vehicle, dampers (or `damper_override`) and road.
     pub fn load(scenario: Scenario, damper_override: Option<&str>) -> anyhow::Result<Self> {
-        let vehicle = VehicleConfig::load(&scenario.vehicle)?;
+        let mut vehicle = VehicleConfig::load(&scenario.vehicle)?;
+        if let Some(case) = &scenario.load_case {
+            vehicle = vehicle.with_load_case(case)?;
+        }
         // A damper on the command line is relative to the current directory, one named in
         // the scenario file relative to that file.
         let spec = match (damper_override, &scenario.damper) {

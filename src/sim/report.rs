@@ -498,6 +498,7 @@ pub fn run_metrics(setup: &RunSetup, r: &RunResult) -> Value {
         "scenario": setup.scenario.name,
         "damper": setup.damper_name,
         "vehicle": setup.vehicle.name,
+        "load_case": setup.vehicle.applied_load_case,
         "road": setup.road.name,
         "duration_s": r.metrics_duration_s(),
         "metrics_window_s": [setup.scenario.metrics_start_s, setup.scenario.metrics_start_s + simulated_s],

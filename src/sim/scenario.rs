@@ -19,6 +19,8 @@ struct RawScenario {
     vehicle: String,
     #[serde(default)]
     damper: Option<String>,
+    #[serde(default)]
+    load_case: Option<String>,
     road: String,
     duration_s: f64,
     #[serde(default = "default_dt")]
@@ -129,6 +131,8 @@ pub struct Scenario {
     pub vehicle: PathBuf,
     /// Damper for all corners (overrides the vehicle's), as a damper name or file.
     pub damper: Option<String>,
+    /// Load case of the vehicle (`vehicle.toml` `[load_cases.NAME]`), if any.
+    pub load_case: Option<String>,
     /// Road file.
     pub road: PathBuf,
     /// Simulated duration after settling, s.
@@ -534,6 +538,7 @@ impl Scenario {
             description: raw.description,
             vehicle: dir.join(raw.vehicle),
             damper: raw.damper,
+            load_case: raw.load_case,
             road: dir.join(raw.road),
             duration_s: duration,
             dt_s: dt,

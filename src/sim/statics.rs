@@ -51,6 +51,64 @@ pub struct VehicleStatics {
     pub corners: std::collections::BTreeMap<String, CornerStatics>,
     /// Where the data come from.
     pub sources: Vec<String>,
+    /// The same static state per load case of the vehicle file (empty without cases).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub load_cases: Vec<LoadCaseStatics>,
+}
+
+/// The static state under one load case: where the payload puts the pistons.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LoadCaseStatics {
+    /// Load case name.
+    pub name: String,
+    /// What it represents.
+    pub description: String,
+    /// Payload, kg.
+    pub payload_kg: f64,
+    /// Total vehicle mass, kg.
+    pub total_mass_kg: f64,
+    /// Whole-vehicle CoM behind the front axle, m.
+    pub cg_behind_front_axle_m: f64,
+    /// Whole-vehicle CoM height at rest, m.
+    pub cg_height_m: f64,
+    /// Per corner: static tyre load, N.
+    pub static_load_n: std::collections::BTreeMap<String, f64>,
+    /// Per corner: piston position relative to the groove centre, mm (+ extension).
+    pub piston_offset_from_groove_center_mm: std::collections::BTreeMap<String, f64>,
+}
+
+/// [`settle_statics`] for the vehicle as given and under each of its load cases.
+pub fn settle_statics_with_load_cases(
+    cfg: &VehicleConfig,
+    damper: Option<&DamperSpec>,
+    settle_s: f64,
+) -> Result<VehicleStatics, VehicleError> {
+    let mut base = settle_statics(cfg, damper, settle_s)?;
+    let mut cases: Vec<_> = cfg.load_cases.iter().collect();
+    cases.sort_by(|a, b| a.mass_kg().total_cmp(&b.mass_kg()));
+    for case in cases {
+        let loaded = cfg.with_load_case(&case.name)?;
+        let s = settle_statics(&loaded, damper, settle_s)?;
+        base.load_cases.push(LoadCaseStatics {
+            name: case.name.clone(),
+            description: case.description.clone(),
+            payload_kg: case.mass_kg(),
+            total_mass_kg: s.total_mass_kg,
+            cg_behind_front_axle_m: s.cg_behind_front_axle_m,
+            cg_height_m: s.cg_height_m,
+            static_load_n: s
+                .corners
+                .iter()
+                .map(|(k, c)| (k.clone(), c.static_load_n))
+                .collect(),
+            piston_offset_from_groove_center_mm: s
+                .corners
+                .iter()
+                .map(|(k, c)| (k.clone(), c.piston_offset_from_groove_center_mm))
+                .collect(),
+        });
+    }
+    Ok(base)
 }
 
 pub(crate) fn subtree_mass(cfg: &VehicleConfig, link: &str) -> f64 {
@@ -138,6 +196,7 @@ pub fn settle_statics(
         cg_height_m: mz / m,
         corners,
         sources: cfg.sources.clone(),
+        load_cases: Vec::new(),
     })
 }
 

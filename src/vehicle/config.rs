@@ -82,6 +82,57 @@ struct RawVehicle {
     corners: BTreeMap<String, RawCorner>,
     #[serde(default)]
     kinematics: RawKinematics,
+    #[serde(default)]
+    load_cases: BTreeMap<String, RawLoadCase>,
+}
+
+/// A load case: payload items (occupants, luggage) added to the chassis.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLoadCase {
+    #[serde(default)]
+    description: String,
+    #[serde(default)]
+    items: Vec<RawPayload>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPayload {
+    name: String,
+    mass_kg: f64,
+    /// Centre of mass in the chassis link frame, m.
+    cg_m: [f64; 3],
+}
+
+/// One payload item of a load case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Payload {
+    /// What it is (driver, passenger, luggage).
+    pub name: String,
+    /// Mass, kg.
+    pub mass_kg: f64,
+    /// Centre of mass in the chassis link frame, m.
+    pub cg_m: [f64; 3],
+}
+
+/// A named load case of a vehicle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadCase {
+    /// Name (`driver_only`, `two_adults`, `fully_laden`, …).
+    pub name: String,
+    /// What it represents.
+    pub description: String,
+    /// Payload added to the chassis (point masses; their inertia about the new CoM by the
+    /// parallel-axis theorem).
+    pub items: Vec<Payload>,
+}
+
+impl LoadCase {
+    /// Total payload, kg.
+    pub fn mass_kg(&self) -> f64 {
+        self.items.iter().map(|i| i.mass_kg).sum()
+    }
 }
 
 /// Suspension hardpoints per axle (left side, mirrored for the right), Chrono template
@@ -342,6 +393,10 @@ pub struct VehicleConfig {
 
     /// Corners in fl, fr, rl, rr order.
     pub corners: Vec<CornerConfig>,
+    /// Load cases the file defines, by name.
+    pub load_cases: Vec<LoadCase>,
+    /// The load case applied to this configuration, if any.
+    pub applied_load_case: Option<String>,
 }
 
 impl VehicleConfig {
@@ -625,7 +680,44 @@ impl VehicleConfig {
                 "a design piston position within 100 mm of the groove centre",
             )?;
         }
+        let mut load_cases = Vec::new();
+        for (name, lc) in &raw.load_cases {
+            let mut items = Vec::new();
+            for (i, it) in lc.items.iter().enumerate() {
+                let k = |f: &str| format!("load_cases.{name}.items[{i}].{f}");
+                let m = crate::input::check_range(
+                    path,
+                    &k("mass_kg"),
+                    it.mass_kg,
+                    0.0,
+                    5000.0,
+                    "a payload item (occupant, luggage) of a road vehicle",
+                )?;
+                for (axis, v) in ["x", "y", "z"].iter().zip(it.cg_m) {
+                    crate::input::check_range(
+                        path,
+                        &format!("{}[{axis}]", k("cg_m")),
+                        v,
+                        -10.0,
+                        10.0,
+                        "a position on the vehicle, chassis frame, within 10 m of its origin",
+                    )?;
+                }
+                items.push(Payload {
+                    name: it.name.clone(),
+                    mass_kg: m,
+                    cg_m: it.cg_m,
+                });
+            }
+            load_cases.push(LoadCase {
+                name: name.clone(),
+                description: lc.description.clone(),
+                items,
+            });
+        }
         let cfg = Self {
+            load_cases,
+            applied_load_case: None,
             path: path.to_path_buf(),
             name: raw.name,
             description: raw.description,
@@ -660,6 +752,60 @@ impl VehicleConfig {
         };
         cfg.check_structure()?;
         Ok(cfg)
+    }
+
+    /// This vehicle with load case `name` added to its chassis: mass, centre of mass and
+    /// inertia of the chassis link combined with the payload's point masses (parallel-axis
+    /// theorem). The error lists the cases the file defines.
+    pub fn with_load_case(&self, name: &str) -> Result<Self, VehicleError> {
+        let case = self
+            .load_cases
+            .iter()
+            .find(|c| c.name == name)
+            .ok_or_else(|| {
+                VehicleError::Input(InputError::BadElement {
+                    path: self.path.clone(),
+                    element: "load_cases".into(),
+                    value: format!("\"{name}\""),
+                    reason: if self.load_cases.is_empty() {
+                        "this vehicle defines no load cases".into()
+                    } else {
+                        format!(
+                            "no such load case; the file defines {}",
+                            self.load_cases
+                                .iter()
+                                .map(|c| c.name.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )
+                    },
+                })
+            })?;
+        let mut out = self.clone();
+        let link = out
+            .urdf
+            .links
+            .get_mut(&self.chassis_link)
+            .expect("validated chassis link");
+        for it in &case.items {
+            if it.mass_kg <= 0.0 {
+                continue;
+            }
+            let (ma, mb) = (link.mass_kg, it.mass_kg);
+            let ca = link.com_m;
+            let cb = DVec3::from_array(it.cg_m);
+            let m = ma + mb;
+            let c = (ca * ma + cb * mb) / m;
+            let shift = |mass: f64, d: DVec3| {
+                rapier3d_f64::glamx::DMat3::from_diagonal(DVec3::splat(d.length_squared()) * mass)
+                    - rapier3d_f64::glamx::DMat3::from_cols(d * d.x, d * d.y, d * d.z) * mass
+            };
+            link.inertia = link.inertia + shift(ma, ca - c) + shift(mb, cb - c);
+            link.mass_kg = m;
+            link.com_m = c;
+        }
+        out.applied_load_case = Some(name.to_string());
+        Ok(out)
     }
 
     /// Structural checks of the vehicle against its URDF: the chassis carries mass and is

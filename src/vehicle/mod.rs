@@ -7,7 +7,7 @@ mod config;
 pub mod urdf;
 mod world;
 
-pub use config::{CornerConfig, CornerId, SuspensionGeometry, VehicleConfig};
+pub use config::{CornerConfig, CornerId, LoadCase, Payload, SuspensionGeometry, VehicleConfig};
 pub use world::{CornerInputs, CornerOutput, DamperHeat, Ground, StepOutput, VehicleWorld};
 
 /// Errors from loading or running a vehicle.
