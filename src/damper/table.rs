@@ -66,7 +66,16 @@ pub struct TabulatedVsa {
     /// compression): the hydraulic force magnitude and the cavitation drop. Built on first
     /// use, so that a run only pays for the temperatures its oil reaches.
     nodes: Vec<OnceLock<Box<[[f64; 2]]>>>,
+    /// Gauge gas pressure over the travel, [`GAS_POINTS`] nodes, linear: the polytropic
+    /// power law costs more than the rest of a lookup.
+    gas_pa: Vec<f64>,
+    gas_x0_m: f64,
+    gas_dx_m: f64,
 }
+
+/// Nodes of the gas-pressure table over the damper's travel (a 120 mm stroke: 0.12 mm
+/// apart, where the smooth polytropic curve's linear-interpolation error is below 1e-6 N).
+const GAS_POINTS: usize = 1025;
 
 impl TabulatedVsa {
     /// Tabulate `exact` on `grid`.
@@ -89,7 +98,15 @@ impl TabulatedVsa {
         } else {
             1
         };
+        let (lo_x, hi_x) = exact.params().travel_range_m;
+        let gas_dx_m = (hi_x - lo_x) / (GAS_POINTS - 1) as f64;
+        let gas_pa = (0..GAS_POINTS)
+            .map(|i| exact.gas_pressure_pa(lo_x + i as f64 * gas_dx_m))
+            .collect();
         let t = Self {
+            gas_pa,
+            gas_x0_m: lo_x,
+            gas_dx_m,
             exact,
             grid,
             sinh_stretch,
@@ -183,8 +200,10 @@ impl TabulatedVsa {
         if s <= 0.0 {
             return (0.0, 0.0);
         }
-        let u = (s / self.grid.max_speed_m_s * self.sinh_stretch).asinh() / self.grid.stretch
-            * n as f64;
+        // asinh(y) = ln(y + √(y² + 1)) for y ≥ 0 (the library's form guards cases that
+        // cannot occur here, at twice the cost).
+        let y = s / self.grid.max_speed_m_s * self.sinh_stretch;
+        let u = (y + (y * y + 1.0).sqrt()).ln() / self.grid.stretch * n as f64;
         let i = (u as usize).min(n - 1);
         let t = (s - self.speeds[i]) / (self.speeds[i + 1] - self.speeds[i]);
         let pu = phi.clamp(0.0, 1.0) * (np - 1) as f64;
@@ -222,6 +241,15 @@ impl TabulatedVsa {
             .0
     }
 
+    /// Gauge gas pressure at `position_m` (clamped to the travel), Pa.
+    #[inline]
+    pub fn gas_pressure_pa(&self, position_m: f64) -> f64 {
+        let u = ((position_m - self.gas_x0_m) / self.gas_dx_m).clamp(0.0, (GAS_POINTS - 1) as f64);
+        let i = (u as usize).min(GAS_POINTS - 2);
+        let w = u - i as f64;
+        self.gas_pa[i] + w * (self.gas_pa[i + 1] - self.gas_pa[i])
+    }
+
     /// Force and state from the table at oil temperature `temperature_c`.
     #[inline]
     fn evaluate_table(
@@ -232,7 +260,7 @@ impl TabulatedVsa {
     ) -> DamperState {
         let ex = &self.exact;
         let phi = ex.bypass_open_fraction(position_m);
-        let p_gas = ex.gas_pressure_pa(position_m);
+        let p_gas = self.gas_pressure_pa(position_m);
         let a_g = ex.rod_area_m2();
         let annulus = ex.piston_area_m2() - a_g;
         let gas = -p_gas * a_g;

@@ -22,7 +22,9 @@
 //! paper's eq. 34 and the negative of its eq. 49 (the paper reports compression force as
 //! a positive push). The gas alone gives `−P0·A_g`, the rod's static push-out force.
 
-use super::flow::{BypassGrooves, DoubleLandCheckValve, NotchedValve, Orifice, ValveTopology};
+use super::flow::{
+    BypassGrooves, DoubleLandCheckValve, NotchedValve, Orifice, Restriction, ValveTopology,
+};
 use super::oil::{OilSpec, OilState};
 use super::solve::{PRESSURE_ATOL_PA, PRESSURE_RTOL, brent};
 use super::thermal::ThermalSpec;
@@ -200,39 +202,129 @@ pub struct ElementFlow {
     pub area_m2: f64,
 }
 
-/// A valve whose flow is an explicit monotone function of its pressure drop.
+/// A valve whose flow is an explicit monotone function of its pressure drop, with its
+/// oil-dependent coefficients computed once per solve.
 trait ValveLaw {
-    fn flow(&self, dp_pa: f64, oil: &OilState) -> f64;
-    fn opening(&self, dp_pa: f64) -> f64;
-    /// A pressure at which the valve alone passes at least `q`.
-    fn upper_bound(&self, q: f64, oil: &OilState) -> f64;
+    type Prepared<'a>: PreparedValve
+    where
+        Self: 'a;
+    fn prepare(&self, oil: &OilState) -> Self::Prepared<'_>;
 }
 
-impl ValveLaw for NotchedValve {
+trait PreparedValve {
+    fn flow(&self, dp_pa: f64) -> f64;
+    fn opening(&self, dp_pa: f64) -> f64;
+    /// A pressure at which the valve alone passes at least `q`.
+    fn upper_bound(&self, q: f64) -> f64;
+}
+
+/// A slit of fixed width and length whose height varies: `R_l = a/h³`, `K = c/h²`.
+#[derive(Clone, Copy)]
+struct VariableSlit {
+    laminar_h3: f64,
+    kinetic_h2: f64,
+}
+
+impl VariableSlit {
+    fn new(width_m: f64, length_m: f64, loss: f64, oil: &OilState) -> Self {
+        Self {
+            laminar_h3: 12.0 * oil.dynamic_viscosity_pa_s * length_m / width_m,
+            kinetic_h2: loss * 0.5 * oil.density_kg_m3 / (width_m * width_m),
+        }
+    }
     #[inline]
-    fn flow(&self, dp_pa: f64, oil: &OilState) -> f64 {
-        self.flow_m3_s(dp_pa, oil)
+    fn at(&self, h_m: f64) -> Restriction {
+        Restriction {
+            laminar_pa_s_m3: self.laminar_h3 / (h_m * h_m * h_m),
+            kinetic_pa_s2_m6: self.kinetic_h2 / (h_m * h_m),
+        }
+    }
+}
+
+struct PreparedNotched<'a> {
+    valve: &'a NotchedValve,
+    notch: Restriction,
+    gap: VariableSlit,
+}
+
+impl PreparedValve for PreparedNotched<'_> {
+    #[inline]
+    fn flow(&self, dp_pa: f64) -> f64 {
+        let f = self.valve.opening.opening_m(dp_pa);
+        let gap = if f > 0.0 {
+            self.gap.at(f).flow_m3_s(dp_pa)
+        } else {
+            0.0
+        };
+        self.notch.flow_m3_s(dp_pa) + gap
     }
     #[inline]
     fn opening(&self, dp_pa: f64) -> f64 {
-        self.opening.opening_m(dp_pa)
+        self.valve.opening.opening_m(dp_pa)
     }
-    fn upper_bound(&self, q: f64, oil: &OilState) -> f64 {
-        self.notch(oil).pressure_drop_pa(q)
+    fn upper_bound(&self, q: f64) -> f64 {
+        self.notch.pressure_drop_pa(q)
+    }
+}
+
+impl ValveLaw for NotchedValve {
+    type Prepared<'a> = PreparedNotched<'a>;
+    fn prepare(&self, oil: &OilState) -> PreparedNotched<'_> {
+        PreparedNotched {
+            valve: self,
+            notch: self.notch(oil),
+            gap: VariableSlit::new(
+                self.gap_circumference_m,
+                self.land_width_m,
+                self.slit_loss,
+                oil,
+            ),
+        }
+    }
+}
+
+struct PreparedCheck<'a> {
+    valve: &'a DoubleLandCheckValve,
+    inner: VariableSlit,
+    outer: VariableSlit,
+}
+
+impl PreparedValve for PreparedCheck<'_> {
+    #[inline]
+    fn flow(&self, dp_pa: f64) -> f64 {
+        let g = self.valve.gap_m(dp_pa);
+        self.inner.at(g).flow_m3_s(dp_pa) + self.outer.at(g).flow_m3_s(dp_pa)
+    }
+    #[inline]
+    fn opening(&self, dp_pa: f64) -> f64 {
+        self.valve.gap_m(dp_pa)
+    }
+    fn upper_bound(&self, q: f64) -> f64 {
+        self.inner
+            .at(self.valve.seat_clearance_m)
+            .pressure_drop_pa(q)
     }
 }
 
 impl ValveLaw for DoubleLandCheckValve {
-    #[inline]
-    fn flow(&self, dp_pa: f64, oil: &OilState) -> f64 {
-        self.flow_m3_s(dp_pa, oil)
-    }
-    #[inline]
-    fn opening(&self, dp_pa: f64) -> f64 {
-        self.gap_m(dp_pa)
-    }
-    fn upper_bound(&self, q: f64, oil: &OilState) -> f64 {
-        self.pressure_upper_bound_pa(q, oil)
+    type Prepared<'a> = PreparedCheck<'a>;
+    fn prepare(&self, oil: &OilState) -> PreparedCheck<'_> {
+        let tau = 2.0 * std::f64::consts::PI;
+        PreparedCheck {
+            valve: self,
+            inner: VariableSlit::new(
+                tau * self.inner_land_radius_m,
+                self.inner_land_width_m,
+                self.slit_loss,
+                oil,
+            ),
+            outer: VariableSlit::new(
+                tau * self.outer_land_radius_m,
+                self.outer_land_width_m,
+                self.slit_loss,
+                oil,
+            ),
+        }
     }
 }
 
@@ -251,11 +343,13 @@ fn solve_path<V: ValveLaw>(
     if q <= 0.0 {
         return PathSolution::default();
     }
+    let valve = valve.prepare(oil);
+    let orifice = orifice.restriction(oil);
     // Padded so that rounding cannot leave the residual at `hi` a hair below zero.
-    let hi = valve.upper_bound(q, oil) * (1.0 + 1e-9) + 1e-3;
-    let p_v = match bypass {
+    let hi = valve.upper_bound(q) * (1.0 + 1e-9) + 1e-3;
+    let p_v = match bypass.map(|b| b.restriction(oil)) {
         None => brent(
-            |p| valve.flow(p, oil) - q,
+            |p| valve.flow(p) - q,
             0.0,
             hi,
             PRESSURE_RTOL,
@@ -263,8 +357,8 @@ fn solve_path<V: ValveLaw>(
         ),
         Some(b) => brent(
             |p| {
-                let qv = valve.flow(p, oil);
-                qv + b.flow_m3_s(p + orifice.pressure_drop_pa(qv, oil), oil) - q
+                let qv = valve.flow(p);
+                qv + b.flow_m3_s(p + orifice.pressure_drop_pa(qv)) - q
             },
             0.0,
             hi,
@@ -274,10 +368,10 @@ fn solve_path<V: ValveLaw>(
     };
     let q_valve = match bypass {
         None => q,
-        Some(_) => valve.flow(p_v, oil).min(q),
+        Some(_) => valve.flow(p_v).min(q),
     };
     PathSolution {
-        dp_pa: p_v + orifice.pressure_drop_pa(q_valve, oil),
+        dp_pa: p_v + orifice.pressure_drop_pa(q_valve),
         valve_dp_pa: p_v,
         q_valve_m3_s: q_valve,
         q_bypass_m3_s: q - q_valve,
