@@ -55,6 +55,8 @@ fn every_shipped_scenario_runs_and_writes_metrics_and_timeseries() {
             "fl_tire_fz_n",
             "fl_slip_ratio",
             "fl_slip_angle_deg",
+            "fl_oil_temp_c",
+            "fl_damper_cavitating",
         ] {
             assert!(
                 header.split(',').any(|h| h == col),
@@ -62,7 +64,14 @@ fn every_shipped_scenario_runs_and_writes_metrics_and_timeseries() {
                 s.display()
             );
         }
-        assert!(ts.lines().count() > 100);
+        // Every row the scenario's CSV rate asks for over the 1.5 s run.
+        let rate = m["csv_rate_hz"].as_f64().unwrap_or(200.0);
+        assert!(
+            ts.lines().count() as f64 >= 1.5 * rate * 0.9,
+            "{}: {} rows",
+            s.display(),
+            ts.lines().count()
+        );
     }
 }
 
