@@ -181,7 +181,7 @@ fn zero_gas_charge_cavitates_instead_of_negative_absolute_pressure() {
             );
             if s.cavitating > 0.0 {
                 seen = true;
-                // The chamber the stroke empties sits at the floor.
+                // The chamber being refilled sits at the floor.
                 let floor = if v > 0.0 {
                     s.compression_chamber_abs_pressure_pa
                 } else {
@@ -213,6 +213,43 @@ fn damping_force_falls_with_oil_temperature() {
     let forces: Vec<f64> = [-10.0, 20.0, 50.0, 80.0].iter().map(|&t| f(t)).collect();
     println!("hard rebound at 0.52 m/s, -10/20/50/80 °C: {forces:?}");
     assert!(forces.windows(2).all(|w| w[0] > w[1]));
-    // The viscosity falls 5-fold from 20 to 80 °C; a laminar law's force would too.
-    assert!(forces[3] > 0.5 * forces[1]);
+    // The viscosity falls 5-fold from 20 to 80 °C. With laminar-only notches this force
+    // fell 42 % (1596 → 926 N); valving whose opened valve and ports are orifice-like keeps
+    // most of it (Dixon 2007, ch. 5: a few % to ~15 % over such a range).
+    assert!(forces[3] > 0.8 * forces[1]);
+}
+
+/// Reference: continuity with a cavitating rebound chamber. A stiff intake valve (heavy
+/// preload) starves the rebound chamber in compression: it is held at the cavitation
+/// pressure, and the compression chamber's whole displaced volume A_h·|v| leaves through
+/// the intake and the base valve together (the base valve carries more than the rod
+/// volume). The tabulated path (which hands this case to the exact model) agrees.
+#[test]
+fn a_starved_rebound_chamber_sends_the_balance_through_the_base_valve() {
+    let mut p = params();
+    p.intake_valve.disc.preload_n = 400.0;
+    p.gas.charge_pressure_pa = 0.0;
+    let a_h = std::f64::consts::PI * p.piston_diameter_m.powi(2) / 4.0;
+    let a_g = std::f64::consts::PI * p.rod_diameter_m.powi(2) / 4.0;
+    let p_cav = p.cavitation_pressure_abs_pa;
+    let d = VsaDamper::new(p, BypassMode::Closed, 20.0);
+    let table = vsasim::damper::TabulatedVsa::new(d.clone(), vsasim::damper::TableGrid::default());
+    let mut seen = false;
+    for v in [0.05, 0.2, 0.5, 1.0, 2.0] {
+        let s = d.evaluate(0.0, -v);
+        if s.cavitating <= 0.0 {
+            continue;
+        }
+        seen = true;
+        assert!((s.rebound_chamber_abs_pressure_pa - p_cav).abs() < 1e-6);
+        let e = d.element_flows(0.0, -v).unwrap();
+        let q_i = e[idx("intake_orifice")].flow_m3_s;
+        let q_b = e[idx("compression_orifice")].flow_m3_s;
+        assert!(q_i < (a_h - a_g) * v);
+        assert!(q_b > a_g * v);
+        assert!(((q_i + q_b) / (a_h * v) - 1.0).abs() < 1e-8, "v {v}");
+        let t = table.evaluate(0.0, -v);
+        assert!((t.force_n - s.force_n).abs() < 1e-9 * s.force_n.abs().max(1.0));
+    }
+    assert!(seen, "the starved intake never cavitates");
 }

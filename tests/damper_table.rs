@@ -65,8 +65,8 @@ fn table_stays_within_half_a_percent_of_the_exact_solve() {
 
 #[test]
 fn table_interpolates_oil_temperature_between_its_nodes() {
-    // The table a thermal run builds: nodes every 10 °C from -20 to 160 °C; checked at
-    // temperatures between the nodes (worst for linear interpolation: mid-interval).
+    // The table a thermal run builds: nodes every 5 °C from -20 to 40 °C and every 10 °C
+    // up to 160 °C; checked at temperatures between the nodes.
     let exact = vsa(BypassMode::PositionSensitive, 20.0);
     let table = TabulatedVsa::new(
         exact.clone(),

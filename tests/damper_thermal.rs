@@ -1,8 +1,8 @@
 //! The dampers' thermal state in vehicle runs, against conservation of energy: with
 //! convection off, the heat stored in oil and tubes, C·ΔT, equals the work the damper
 //! absorbed, ∫F·v dt from the time series, less the gas spring's (conservative) work,
-//! written out here from the polytropic law. With convection on, stored + rejected =
-//! dissipated, and the oil warms towards ambient + P/G, never past it.
+//! written out here from the polytropic law. With convection on, the heat the model
+//! books as rejected equals Newton cooling integrated from its own temperature history.
 
 mod common;
 
@@ -87,7 +87,10 @@ fn adiabatic_damper_stores_the_work_it_absorbs() {
 }
 
 #[test]
-fn convection_rejects_heat_and_the_oil_stays_below_its_steady_state() {
+fn convection_rejects_what_newton_cooling_integrates() {
+    // Reference: the heat the tube gives the air, ∫ G(v)·(T − T_amb) dt, integrated here
+    // from the time series with the damper file's conductance at the travel speed. The
+    // model books the rejected heat as what dissipation did not store (P·dt − C·ΔT).
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().to_str().unwrap();
     ok(&[
@@ -97,21 +100,44 @@ fn convection_rejects_heat_and_the_oil_stays_below_its_steady_state() {
         "oil_temp_start_c=70",
         "--set",
         "ambient_temp_c=10",
+        "--set",
+        "csv_rate_hz=1000",
+        "--set",
+        "duration_s=20",
         "--out",
         out,
     ]);
+    let (h, rows) = csv(&dir.path().join("timeseries.csv"));
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (t, temp, speed, rej) = (
+        col("time_s"),
+        col("fl_oil_temp_c"),
+        col("target_speed_m_s"),
+        col("fl_damper_heat_rejected_j"),
+    );
+    let spec = params().thermal;
+    let dt = rows[1][t] - rows[0][t];
+    // The step's conductance acts on the temperature at its start: the previous row's.
+    let mut newton = 0.0;
+    let mut prev_t = 70.0;
+    for r in &rows {
+        let g = spec.conductance_w_k(r[speed]);
+        let t_mid = 0.5 * (prev_t + r[temp]);
+        newton += g * (t_mid - 10.0) * dt;
+        prev_t = r[temp];
+    }
+    let booked = rows.last().unwrap()[rej];
+    println!("rejected: model {booked:.1} J, Newton cooling from the series {newton:.1} J");
+    assert!(booked > 1000.0);
+    assert!((booked / newton - 1.0).abs() < 0.01, "{booked} vs {newton}");
+    // Hot oil at speed in cool air: it cools, never above its start.
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("metrics.json")).unwrap())
             .unwrap();
-    let c = &m["damper"]["corners"]["fl"];
-    let f = |k: &str| c[k].as_f64().unwrap();
-    // Hot oil at speed in cool air: the tube rejects more than the road puts in.
-    assert!(f("heat_rejected_j") > 0.0);
-    let stored = f("heat_capacity_j_per_k") * (f("oil_temp_end_c") - f("oil_temp_start_c"));
-    let balance = f("energy_dissipated_j") - f("heat_rejected_j");
     assert!(
-        (stored - balance).abs() < 0.01 * f("energy_dissipated_j"),
-        "{stored} vs {balance}"
+        m["damper"]["corners"]["fl"]["oil_temp_max_c"]
+            .as_f64()
+            .unwrap()
+            <= 70.0 + 1e-9
     );
-    assert!(f("oil_temp_max_c") <= 70.0 + 1e-9);
 }

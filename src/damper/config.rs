@@ -268,10 +268,16 @@ impl Check<'_> {
         }
     }
     fn count(&self, key: &str, n: u32) -> Result<u32, DamperError> {
-        if n > 0 {
-            Ok(n)
-        } else {
+        if n == 0 {
             Err(self.fail(key, n, "must be at least 1"))
+        } else if n > 100 {
+            Err(self.fail(
+                key,
+                n,
+                "more than 100 ports, notches or grooves is not a damper",
+            ))
+        } else {
+            Ok(n)
         }
     }
     fn coefficient(&self, key: &str, v: f64) -> Result<f64, DamperError> {
@@ -512,6 +518,202 @@ pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperErro
             10.0,
             "a bleed notch",
         ),
+        (
+            "bypass_groove.center_position_mm",
+            raw.bypass_groove.center_position_mm,
+            -500.0,
+            500.0,
+            "a groove position within the damper",
+        ),
+        (
+            "bypass_groove.piston_land_width_mm",
+            raw.bypass_groove.piston_land_width_mm,
+            0.5,
+            50.0,
+            "a piston seal band",
+        ),
+        (
+            "friction.smoothing_velocity_m_s",
+            raw.friction.smoothing_velocity_m_s,
+            1e-4,
+            1.0,
+            "the friction's smoothing velocity",
+        ),
+        (
+            "rebound_valve.land_width_mm",
+            raw.rebound_valve.land_width_mm,
+            0.05,
+            20.0,
+            "a valve land (embossing)",
+        ),
+        (
+            "rebound_valve.seat_diameter_mm",
+            raw.rebound_valve.seat_diameter_mm,
+            1.0,
+            100.0,
+            "a valve seat on a damper piston",
+        ),
+        (
+            "rebound_valve.force_area_mm2",
+            raw.rebound_valve.force_area_mm2,
+            1.0,
+            8000.0,
+            "the area a valve's pressure acts on",
+        ),
+        (
+            "intake_valve.inner_land_radius_mm",
+            raw.intake_valve.inner_land_radius_mm,
+            0.5,
+            60.0,
+            "a valve land radius",
+        ),
+        (
+            "intake_valve.outer_land_radius_mm",
+            raw.intake_valve.outer_land_radius_mm,
+            0.5,
+            60.0,
+            "a valve land radius",
+        ),
+        (
+            "intake_valve.inner_land_width_mm",
+            raw.intake_valve.inner_land_width_mm,
+            0.05,
+            20.0,
+            "a valve land",
+        ),
+        (
+            "intake_valve.outer_land_width_mm",
+            raw.intake_valve.outer_land_width_mm,
+            0.05,
+            20.0,
+            "a valve land",
+        ),
+        (
+            "intake_valve.force_area_mm2",
+            raw.intake_valve.force_area_mm2,
+            1.0,
+            8000.0,
+            "the area a valve's pressure acts on",
+        ),
+        (
+            "intake_valve.spring_rate_n_mm",
+            raw.intake_valve.spring_rate_n_mm,
+            0.01,
+            1e5,
+            "valve spring rate",
+        ),
+        (
+            "intake_valve.preload_n",
+            raw.intake_valve.preload_n,
+            0.0,
+            1e4,
+            "valve spring preload",
+        ),
+        (
+            "suction_valve.inner_land_radius_mm",
+            raw.suction_valve.inner_land_radius_mm,
+            0.5,
+            60.0,
+            "a valve land radius",
+        ),
+        (
+            "suction_valve.outer_land_radius_mm",
+            raw.suction_valve.outer_land_radius_mm,
+            0.5,
+            60.0,
+            "a valve land radius",
+        ),
+        (
+            "suction_valve.inner_land_width_mm",
+            raw.suction_valve.inner_land_width_mm,
+            0.05,
+            20.0,
+            "a valve land",
+        ),
+        (
+            "suction_valve.outer_land_width_mm",
+            raw.suction_valve.outer_land_width_mm,
+            0.05,
+            20.0,
+            "a valve land",
+        ),
+        (
+            "suction_valve.force_area_mm2",
+            raw.suction_valve.force_area_mm2,
+            1.0,
+            8000.0,
+            "the area a valve's pressure acts on",
+        ),
+        (
+            "suction_valve.spring_rate_n_mm",
+            raw.suction_valve.spring_rate_n_mm,
+            0.01,
+            1e5,
+            "valve spring rate",
+        ),
+        (
+            "suction_valve.preload_n",
+            raw.suction_valve.preload_n,
+            0.0,
+            1e4,
+            "valve spring preload",
+        ),
+        (
+            "compression_valve.notch_width_mm",
+            raw.compression_valve.notch_width_mm,
+            0.01,
+            10.0,
+            "a bleed notch",
+        ),
+        (
+            "compression_valve.notch_height_mm",
+            raw.compression_valve.notch_height_mm,
+            0.001,
+            2.0,
+            "a bleed notch",
+        ),
+        (
+            "compression_valve.land_width_mm",
+            raw.compression_valve.land_width_mm,
+            0.05,
+            20.0,
+            "a valve land (embossing)",
+        ),
+        (
+            "compression_valve.seat_radius_mm",
+            raw.compression_valve.seat_radius_mm,
+            0.5,
+            60.0,
+            "a valve seat",
+        ),
+        (
+            "compression_valve.shim_inner_radius_mm",
+            raw.compression_valve.shim_inner_radius_mm,
+            0.5,
+            60.0,
+            "a shim clamp radius",
+        ),
+        (
+            "compression_valve.shim_outer_radius_mm",
+            raw.compression_valve.shim_outer_radius_mm,
+            0.5,
+            60.0,
+            "a shim radius",
+        ),
+        (
+            "compression_valve.shim_youngs_modulus_gpa",
+            raw.compression_valve.shim_youngs_modulus_gpa,
+            50.0,
+            400.0,
+            "metals used for valve shims",
+        ),
+        (
+            "compression_valve.shim_preload_deflection_mm",
+            raw.compression_valve.shim_preload_deflection_mm,
+            0.0,
+            5.0,
+            "a shim seat preload",
+        ),
     ] {
         crate::input::check_range(path, key, v, lo, hi, why)?;
     }
@@ -720,6 +922,20 @@ pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperErro
         100.0,
         "absolute pressure at which the oil releases gas/vapour, below atmospheric",
     )? * 1e3;
+    // The reservoir must stay above the cavitation pressure over the whole travel, or the
+    // clamp would lift the compression chamber above the reservoir at rest.
+    let p_gas_min_abs = gas.pressure_pa(travel_range_m.1, rod_area_m2, travel_range_m)
+        + super::vsa::ATMOSPHERIC_PRESSURE_PA;
+    if cavitation_pressure_abs_pa >= p_gas_min_abs {
+        return Err(c.fail(
+            "oil.cavitation_pressure_kpa",
+            raw.oil.cavitation_pressure_kpa,
+            &format!(
+                "must lie below the reservoir's lowest absolute pressure ({:.1} kPa at full extension with gas.pressure_mpa and gas.volume_cm3)",
+                p_gas_min_abs * 1e-3
+            ),
+        ));
+    }
     let t = &raw.thermal;
     let cp_oil = crate::input::check_range(
         path,

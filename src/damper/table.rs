@@ -262,19 +262,25 @@ impl TabulatedVsa {
         let phi = ex.bypass_open_fraction(position_m);
         let p_gas = self.gas_pressure_pa(position_m);
         let a_g = ex.rod_area_m2();
-        let annulus = ex.piston_area_m2() - a_g;
         let gas = -p_gas * a_g;
         let friction = ex.friction().force_n(velocity_m_s);
         let (f_h, drop) = self.lookup(phi, velocity_m_s, temperature_c);
         // Cavitation (see `VsaDamper::solve`): the emptied chamber is held at p_cav.
         let p_cav = ex.params().cavitation_pressure_abs_pa - ATMOSPHERIC_PRESSURE_PA;
         let deficit = p_cav - (p_gas - drop);
-        let cav = if velocity_m_s != 0.0 && deficit > 0.0 {
-            if velocity_m_s > 0.0 {
-                -a_g * deficit
-            } else {
-                annulus * deficit
-            }
+        if velocity_m_s < 0.0 && deficit > 0.0 {
+            // The rebound chamber cavitates in compression: the base valve then carries
+            // more than the rod volume, a solve the table does not hold (rare: the
+            // shipped valving never does it). The exact model answers.
+            let mut st = ex
+                .solve(phi, p_gas, velocity_m_s, &ex.oil_at(temperature_c))
+                .state;
+            st.bypass_open_fraction = phi;
+            return st;
+        }
+        // Rebound: the compression chamber held at p_cav lowers the force by A_g·deficit.
+        let cav = if velocity_m_s > 0.0 && deficit > 0.0 {
+            -a_g * deficit
         } else {
             0.0
         };

@@ -516,9 +516,10 @@ pub struct VsaSolution {
     pub elements: [ElementFlow; 11],
     /// Hydraulic force without cavitation, gas and friction, N.
     pub hydraulic_force_n: f64,
-    /// The drop that lowers the chamber the stroke empties below the gas pressure, Pa:
-    /// in rebound the suction chain's drop `P1`, in compression `P3 − P4` (the rebound
-    /// chamber sits `P3 − P4` below the gas). Cavitation clamps that chamber.
+    /// The drop that lowers the chamber being refilled below the gas pressure, Pa: in
+    /// rebound the suction chain's drop `P1` (compression chamber), in compression
+    /// `P3 − P4` (the rebound chamber sits `P3 − P4` below the gas). Cavitation clamps
+    /// that chamber.
     pub cavitation_drop_pa: f64,
 }
 
@@ -642,7 +643,7 @@ impl VsaDamper {
         } else if velocity_m_s > 0.0 {
             let q2 = annulus * speed;
             let q1 = self.rod_area_m2 * speed;
-            let foot = solve_path(q1, &p.suction_orifice, &p.suction_valve, None, oil);
+            let mut foot = solve_path(q1, &p.suction_orifice, &p.suction_valve, None, oil);
             let piston = match p.topology {
                 ValveTopology::Parallel => solve_path(
                     q2,
@@ -659,6 +660,35 @@ impl VsaDamper {
                     oil,
                 ),
             };
+            f_h = piston.dp_pa * annulus + foot.dp_pa * self.rod_area_m2;
+            cav_drop = foot.dp_pa;
+            // The compression chamber is refilled through the foot valve; it cannot fall
+            // below the cavitation pressure (the oil releases gas instead). The rebound
+            // chamber stays full, so the piston still passes q2; the foot valve passes
+            // only what the available drop p_gas − p_cav drives, and a void grows.
+            let unclamped = p_gas - foot.dp_pa;
+            let mut q_foot = q1;
+            if unclamped < p_cav {
+                st.cavitating = 1.0;
+                let available = p_gas - p_cav;
+                q_foot = if available > 0.0 {
+                    brent(
+                        |q| {
+                            solve_path(q, &p.suction_orifice, &p.suction_valve, None, oil).dp_pa
+                                - available
+                        },
+                        0.0,
+                        q1,
+                        1e-10,
+                        0.0,
+                    )
+                } else {
+                    0.0
+                };
+                foot = solve_path(q_foot, &p.suction_orifice, &p.suction_valve, None, oil);
+            }
+            p_cmp = unclamped.max(p_cav);
+            p_reb = p_cmp + piston.dp_pa;
             let [o, n, g] = notched_elements(
                 &piston,
                 &p.rebound_orifice,
@@ -669,35 +699,56 @@ impl VsaDamper {
             (el[0], el[1], el[2], el[3]) = (o, n, g, bypass_el(&piston));
             let [so, sg] = check_elements(&foot, &p.suction_orifice, &p.suction_valve);
             (el[9], el[10]) = (so, sg);
-            f_h = piston.dp_pa * annulus + foot.dp_pa * self.rod_area_m2;
-            cav_drop = foot.dp_pa;
-            // The compression chamber is refilled through the foot valve; it cannot fall
-            // below the cavitation pressure (the oil releases gas instead).
-            let unclamped = p_gas - foot.dp_pa;
-            st.cavitating = f64::from(u8::from(unclamped < p_cav));
-            p_cmp = unclamped.max(p_cav);
-            p_reb = p_cmp + piston.dp_pa;
             st.piston_valve_flow_m3_s = piston.q_valve_m3_s;
             st.bypass_flow_m3_s = piston.q_bypass_m3_s;
-            st.foot_valve_flow_m3_s = q1;
+            st.foot_valve_flow_m3_s = q_foot;
             st.piston_valve_opening_m = piston.opening_m;
             st.foot_valve_opening_m = foot.opening_m;
         } else if velocity_m_s < 0.0 {
             let q3 = annulus * speed;
             let q4 = self.rod_area_m2 * speed;
-            let piston = solve_path(q3, &p.intake_orifice, &p.intake_valve, bypass.as_ref(), oil);
-            let foot = match p.topology {
+            let intake =
+                |q: f64| solve_path(q, &p.intake_orifice, &p.intake_valve, bypass.as_ref(), oil);
+            let base = |q: f64| match p.topology {
                 ValveTopology::Parallel => {
-                    solve_path(q4, &p.compression_orifice, &p.compression_valve, None, oil)
+                    solve_path(q, &p.compression_orifice, &p.compression_valve, None, oil)
                 }
                 ValveTopology::SeriesLiteral => solve_path_series_literal(
-                    q4,
+                    q,
                     &p.compression_orifice,
                     &p.compression_valve,
                     None,
                     oil,
                 ),
             };
+            let mut piston = intake(q3);
+            let mut foot = base(q4);
+            f_h = -piston.dp_pa * annulus - foot.dp_pa * self.rod_area_m2;
+            cav_drop = piston.dp_pa - foot.dp_pa;
+            // The rebound chamber is refilled through the piston's intake path; it cannot
+            // fall below the cavitation pressure. When it would, it is held there, the
+            // intake passes only q_i < q3 (what p_cmp − p_cav drives) and the rest of the
+            // compression chamber's A_h·|v| leaves through the base valve:
+            // p_cav + ΔP_intake(q_i) = p_gas + ΔP_base(A_h|v| − q_i), increasing in q_i,
+            // bracketed by [0, q3].
+            let unclamped = p_gas + foot.dp_pa - piston.dp_pa;
+            let mut q_base = q4;
+            if unclamped < p_cav {
+                st.cavitating = 1.0;
+                let q_total = self.piston_area_m2 * speed;
+                let q_i = brent(
+                    |qi| p_cav + intake(qi).dp_pa - (p_gas + base(q_total - qi).dp_pa),
+                    0.0,
+                    q3,
+                    1e-10,
+                    0.0,
+                );
+                piston = intake(q_i);
+                q_base = q_total - q_i;
+                foot = base(q_base);
+            }
+            p_cmp = p_gas + foot.dp_pa;
+            p_reb = (p_cmp - piston.dp_pa).max(p_cav);
             let [io, ig] = check_elements(&piston, &p.intake_orifice, &p.intake_valve);
             (el[4], el[5], el[3]) = (io, ig, bypass_el(&piston));
             let [o, n, g] = notched_elements(
@@ -708,16 +759,9 @@ impl VsaDamper {
                 oil,
             );
             (el[6], el[7], el[8]) = (o, n, g);
-            f_h = -piston.dp_pa * annulus - foot.dp_pa * self.rod_area_m2;
-            cav_drop = piston.dp_pa - foot.dp_pa;
-            p_cmp = p_gas + foot.dp_pa;
-            // The rebound chamber is refilled through the piston's intake path.
-            let unclamped = p_cmp - piston.dp_pa;
-            st.cavitating = f64::from(u8::from(unclamped < p_cav));
-            p_reb = unclamped.max(p_cav);
             st.piston_valve_flow_m3_s = -piston.q_valve_m3_s;
             st.bypass_flow_m3_s = -piston.q_bypass_m3_s;
-            st.foot_valve_flow_m3_s = -q4;
+            st.foot_valve_flow_m3_s = -q_base;
             st.piston_valve_opening_m = piston.opening_m;
             st.foot_valve_opening_m = foot.opening_m;
         } else {
