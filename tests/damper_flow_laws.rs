@@ -158,6 +158,25 @@ fn gas_spring_follows_the_polytropic_law() {
     let bump = -d.evaluate(g.reference_position_m - 0.05, 0.0).gas_force_n;
     println!("push-out: {mid:.1} N at mid-stroke, {bump:.1} N 50 mm into bump");
     assert!(bump > 1.3 * mid);
+    // Hot: the oil's expansion shrinks the gas and the gas heats with it (ideal gas).
+    for temp in [-20.0, 20.0, 80.0, 135.0] {
+        let x = g.reference_position_m - 0.02;
+        let expansion = p.thermal_oil_volume_m3()
+            * p.oil.thermal_expansion_per_k
+            * (temp - g.charge_temperature_c);
+        let vol = g.volume_m3 + a_g * (x - g.reference_position_m) - expansion;
+        let p_abs = (g.charge_pressure_pa + ATMOSPHERIC_PRESSURE_PA)
+            * (g.volume_m3 / vol).powf(g.polytropic_index)
+            * (temp + 273.15)
+            / (g.charge_temperature_c + 273.15);
+        let push_out = (p_abs - ATMOSPHERIC_PRESSURE_PA) * a_g;
+        let f = -d.evaluate_at_temperature(x, 0.0, temp).gas_force_n;
+        println!("{temp} °C: push-out {f:.1} N");
+        assert!(
+            (f / push_out - 1.0).abs() < 1e-12,
+            "{temp} °C: {f} vs {push_out}"
+        );
+    }
 }
 
 /// Reference: no liquid sustains a negative absolute pressure. With the reservoir at

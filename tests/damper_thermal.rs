@@ -56,13 +56,28 @@ fn adiabatic_damper_stores_the_work_it_absorbs() {
     let p = params();
     let a_g = std::f64::consts::PI * p.rod_diameter_m.powi(2) / 4.0;
     let g = p.gas;
-    let p_gauge = |x: f64| {
-        let vol = g.volume_m3 + a_g * (x - g.reference_position_m);
+    // The gas also heats with the oil and is shrunk by its expansion (ideal gas).
+    let p_gauge = |x: f64, temp: f64| {
+        let vol = g.volume_m3 + a_g * (x - g.reference_position_m)
+            - p.thermal_oil_volume_m3()
+                * p.oil.thermal_expansion_per_k
+                * (temp - g.charge_temperature_c);
         (g.charge_pressure_pa + ATMOSPHERIC_PRESSURE_PA)
             * (g.volume_m3 / vol).powf(g.polytropic_index)
+            * (temp + 273.15)
+            / (g.charge_temperature_c + 273.15)
             - ATMOSPHERIC_PRESSURE_PA
     };
-    let gas_work: f64 = rows.iter().map(|r| -p_gauge(r[x]) * a_g * r[v] * dt).sum();
+    let mut prev_temp = 20.0;
+    let gas_work: f64 = rows
+        .iter()
+        .map(|r| {
+            // The step's force used the temperature at its start.
+            let w = -p_gauge(r[x], prev_temp) * a_g * r[v] * dt;
+            prev_temp = r[temp];
+            w
+        })
+        .sum();
     let dissipated = work - gas_work;
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("metrics.json")).unwrap())

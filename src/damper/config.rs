@@ -127,6 +127,7 @@ struct RawGas {
     pressure_mpa: f64,
     volume_cm3: f64,
     polytropic_index: f64,
+    charge_temperature_c: f64,
 }
 
 #[derive(Deserialize)]
@@ -890,17 +891,6 @@ pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperErro
         5000.0,
         "gas volume over the reservoir oil",
     )? * 1e-6;
-    let swept_m3 = rod_area_m2 * 0.5 * stroke_m;
-    if gas_volume_m3 < 1.25 * swept_m3 {
-        return Err(c.fail(
-            "gas.volume_cm3",
-            raw.gas.volume_cm3,
-            &format!(
-                "the rod displaces {:.1} cm³ from mid-stroke to full bump: the gas volume must be at least 1.25 times that, or the gas spring locks the damper",
-                swept_m3 * 1e6
-            ),
-        ));
-    }
     let gas = GasSpring {
         charge_pressure_pa: c.non_negative("gas.pressure_mpa", raw.gas.pressure_mpa)? * 1e6,
         volume_m3: gas_volume_m3,
@@ -913,7 +903,40 @@ pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperErro
             "1 isothermal to 1.4 adiabatic nitrogen (1.67 monatomic gas)",
         )?,
         reference_position_m: mid_m,
+        charge_temperature_c: crate::input::check_range(
+            path,
+            "gas.charge_temperature_c",
+            raw.gas.charge_temperature_c,
+            -20.0,
+            60.0,
+            "the temperature a damper is charged at, on an assembly line",
+        )?,
+        oil_volume_m3: crate::input::check_range(
+            path,
+            "thermal.oil_volume_cm3",
+            raw.thermal.oil_volume_cm3,
+            10.0,
+            10_000.0,
+            "oil fill of a damper",
+        )? * 1e-6,
+        oil_expansion_per_k: raw.oil.thermal_expansion_per_k,
     };
+    // The gas must keep a volume at full bump with the oil at 160 °C, the hottest a run
+    // may reach: the rod's mid-to-bump volume plus the oil's expansion.
+    let swept_m3 = rod_area_m2 * 0.5 * stroke_m;
+    let expansion_m3 =
+        gas.oil_volume_m3 * gas.oil_expansion_per_k.max(0.0) * (160.0 - gas.charge_temperature_c);
+    if gas_volume_m3 < 1.25 * (swept_m3 + expansion_m3) {
+        return Err(c.fail(
+            "gas.volume_cm3",
+            raw.gas.volume_cm3,
+            &format!(
+                "the rod displaces {:.1} cm³ from mid-stroke to full bump and the oil expands by {:.1} cm³ up to 160 °C: the gas volume must be at least 1.25 times their sum, or the gas spring locks the damper",
+                swept_m3 * 1e6,
+                expansion_m3 * 1e6
+            ),
+        ));
+    }
     let cavitation_pressure_abs_pa = crate::input::check_range(
         path,
         "oil.cavitation_pressure_kpa",
@@ -924,14 +947,15 @@ pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperErro
     )? * 1e3;
     // The reservoir must stay above the cavitation pressure over the whole travel, or the
     // clamp would lift the compression chamber above the reservoir at rest.
-    let p_gas_min_abs = gas.pressure_pa(travel_range_m.1, rod_area_m2, travel_range_m)
+    // Lowest: full extension, coldest oil (-40 °C).
+    let p_gas_min_abs = gas.pressure_at_pa(travel_range_m.1, -40.0, rod_area_m2, travel_range_m)
         + super::vsa::ATMOSPHERIC_PRESSURE_PA;
     if cavitation_pressure_abs_pa >= p_gas_min_abs {
         return Err(c.fail(
             "oil.cavitation_pressure_kpa",
             raw.oil.cavitation_pressure_kpa,
             &format!(
-                "must lie below the reservoir's lowest absolute pressure ({:.1} kPa at full extension with gas.pressure_mpa and gas.volume_cm3)",
+                "must lie below the reservoir's lowest absolute pressure ({:.1} kPa at full extension and -40 °C with gas.pressure_mpa and gas.volume_cm3)",
                 p_gas_min_abs * 1e-3
             ),
         ));

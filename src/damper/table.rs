@@ -73,9 +73,10 @@ pub struct TabulatedVsa {
     gas_dx_m: f64,
 }
 
-/// Nodes of the gas-pressure table over the damper's travel (a 120 mm stroke: 0.12 mm
-/// apart, where the smooth polytropic curve's linear-interpolation error is below 1e-6 N).
-const GAS_POINTS: usize = 1025;
+/// Nodes of the gas-pressure table over the damper's travel widened by the oil's
+/// expansion (about 0.1 mm apart for the shipped damper, where the smooth polytropic
+/// curve's linear-interpolation error is below 1e-4 N).
+const GAS_POINTS: usize = 4097;
 
 impl TabulatedVsa {
     /// Tabulate `exact` on `grid`.
@@ -98,10 +99,22 @@ impl TabulatedVsa {
         } else {
             1
         };
-        let (lo_x, hi_x) = exact.params().travel_range_m;
+        // The gas table holds the absolute pressure at the charge temperature against the
+        // rod position shifted by the oil's expansion, over the travel widened by the
+        // largest shift the table's temperatures give.
+        let g = exact.params().gas;
+        let a_g = exact.rod_area_m2();
+        let (lo_t, hi_t) = (lo.min(own), hi.max(own));
+        let shifts = [
+            g.expansion_shift_m(lo_t, a_g),
+            g.expansion_shift_m(hi_t, a_g),
+        ];
+        let (tlo, thi) = exact.params().travel_range_m;
+        let lo_x = tlo - shifts[0].max(shifts[1]).max(0.0);
+        let hi_x = thi - shifts[0].min(shifts[1]).min(0.0);
         let gas_dx_m = (hi_x - lo_x) / (GAS_POINTS - 1) as f64;
         let gas_pa = (0..GAS_POINTS)
-            .map(|i| exact.gas_pressure_pa(lo_x + i as f64 * gas_dx_m))
+            .map(|i| g.pressure_at_charge_temperature_abs_pa(lo_x + i as f64 * gas_dx_m, a_g))
             .collect();
         let t = Self {
             gas_pa,
@@ -241,13 +254,19 @@ impl TabulatedVsa {
             .0
     }
 
-    /// Gauge gas pressure at `position_m` (clamped to the travel), Pa.
+    /// Gauge gas pressure at `position_m` (clamped to the travel) with the damper at
+    /// `temperature_c`, Pa.
     #[inline]
-    pub fn gas_pressure_pa(&self, position_m: f64) -> f64 {
-        let u = ((position_m - self.gas_x0_m) / self.gas_dx_m).clamp(0.0, (GAS_POINTS - 1) as f64);
+    pub fn gas_pressure_pa(&self, position_m: f64, temperature_c: f64) -> f64 {
+        let ex = &self.exact;
+        let g = &ex.params().gas;
+        let (tlo, thi) = ex.params().travel_range_m;
+        let x = position_m.clamp(tlo, thi) - g.expansion_shift_m(temperature_c, ex.rod_area_m2());
+        let u = ((x - self.gas_x0_m) / self.gas_dx_m).clamp(0.0, (GAS_POINTS - 1) as f64);
         let i = (u as usize).min(GAS_POINTS - 2);
         let w = u - i as f64;
-        self.gas_pa[i] + w * (self.gas_pa[i + 1] - self.gas_pa[i])
+        let p_abs = self.gas_pa[i] + w * (self.gas_pa[i + 1] - self.gas_pa[i]);
+        p_abs * g.temperature_ratio(temperature_c) - ATMOSPHERIC_PRESSURE_PA
     }
 
     /// Force and state from the table at oil temperature `temperature_c`.
@@ -260,7 +279,7 @@ impl TabulatedVsa {
     ) -> DamperState {
         let ex = &self.exact;
         let phi = ex.bypass_open_fraction(position_m);
-        let p_gas = self.gas_pressure_pa(position_m);
+        let p_gas = self.gas_pressure_pa(position_m, temperature_c);
         let a_g = ex.rod_area_m2();
         let gas = -p_gas * a_g;
         let friction = ex.friction().force_n(velocity_m_s);

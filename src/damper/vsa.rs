@@ -56,31 +56,73 @@ const MIN_SPEED_M_S: f64 = 1e-12;
 pub const ATMOSPHERIC_PRESSURE_PA: f64 = 101_325.0;
 
 /// The reservoir's gas spring: gas (nitrogen) of volume `V0` at gauge pressure `P0` with
-/// the piston at the reference position, compressed polytropically by the rod volume,
-/// `p_abs·V^n = const`, `V = V0 + A_g·(x − x_ref)`.
+/// the piston at the reference position and the damper at the charge temperature,
+/// compressed polytropically by the rod and by the oil's thermal expansion, and heated
+/// with the damper (one lump: gas, oil and tubes at one temperature):
+/// `p_abs = p0_abs · (V0/V)^n · T/T_charge`, `V = V0 + A_g·(x − x_ref) − V_oil·β·(T − T_charge)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GasSpring {
-    /// Charge pressure P0 (gauge) at the reference position, Pa.
+    /// Charge pressure P0 (gauge) at the reference position and charge temperature, Pa.
     pub charge_pressure_pa: f64,
-    /// Gas volume at the reference position, m³.
+    /// Gas volume at the reference position and charge temperature, m³.
     pub volume_m3: f64,
     /// Polytropic index (1 isothermal, 1.4 adiabatic nitrogen).
     pub polytropic_index: f64,
     /// Piston position at which the gas is at P0 (mid-stroke), m.
     pub reference_position_m: f64,
+    /// Temperature at which the damper was charged, °C.
+    pub charge_temperature_c: f64,
+    /// Oil volume whose thermal expansion goes into the reservoir, m³.
+    pub oil_volume_m3: f64,
+    /// The oil's volumetric expansion coefficient, 1/K.
+    pub oil_expansion_per_k: f64,
 }
 
 impl GasSpring {
-    /// Gauge gas pressure with the piston at `position_m` (clamped to `travel_m`), for rod
-    /// area `rod_area_m2`, Pa.
+    /// Gauge gas pressure with the piston at `position_m` (clamped to `travel_m`) at the
+    /// charge temperature, for rod area `rod_area_m2`, Pa.
     #[inline]
     pub fn pressure_pa(&self, position_m: f64, rod_area_m2: f64, travel_m: (f64, f64)) -> f64 {
+        self.pressure_at_pa(position_m, self.charge_temperature_c, rod_area_m2, travel_m)
+    }
+
+    /// Gauge gas pressure at `position_m` (clamped to `travel_m`) with the damper at
+    /// `temperature_c`, Pa.
+    #[inline]
+    pub fn pressure_at_pa(
+        &self,
+        position_m: f64,
+        temperature_c: f64,
+        rod_area_m2: f64,
+        travel_m: (f64, f64),
+    ) -> f64 {
         let x = position_m.clamp(travel_m.0, travel_m.1);
-        let v = self.volume_m3 + rod_area_m2 * (x - self.reference_position_m);
-        let ratio = self.volume_m3 / v;
-        let p0 = self.charge_pressure_pa + ATMOSPHERIC_PRESSURE_PA;
-        let p = p0 * ratio.powf(self.polytropic_index);
-        p - ATMOSPHERIC_PRESSURE_PA
+        let dx = x - self.expansion_shift_m(temperature_c, rod_area_m2);
+        self.pressure_at_charge_temperature_abs_pa(dx, rod_area_m2)
+            * self.temperature_ratio(temperature_c)
+            - ATMOSPHERIC_PRESSURE_PA
+    }
+
+    /// The oil's expansion from the charge temperature as an equivalent rod position
+    /// shift, m (the gas shrinks as if the rod had entered this far).
+    #[inline]
+    pub fn expansion_shift_m(&self, temperature_c: f64, rod_area_m2: f64) -> f64 {
+        self.oil_volume_m3 * self.oil_expansion_per_k * (temperature_c - self.charge_temperature_c)
+            / rod_area_m2
+    }
+
+    /// Gas temperature over the charge temperature (absolute).
+    #[inline]
+    pub fn temperature_ratio(&self, temperature_c: f64) -> f64 {
+        (temperature_c + 273.15) / (self.charge_temperature_c + 273.15)
+    }
+
+    /// Absolute pressure at the charge temperature with the rod at `x_m` (no clamp), Pa.
+    #[inline]
+    pub fn pressure_at_charge_temperature_abs_pa(&self, x_m: f64, rod_area_m2: f64) -> f64 {
+        let v = self.volume_m3 + rod_area_m2 * (x_m - self.reference_position_m);
+        (self.charge_pressure_pa + ATMOSPHERIC_PRESSURE_PA)
+            * (self.volume_m3 / v).powf(self.polytropic_index)
     }
 }
 
@@ -124,6 +166,13 @@ pub struct VsaParams {
     pub suction_valve: DoubleLandCheckValve,
     /// How notch and valve gap combine.
     pub topology: ValveTopology,
+}
+
+impl VsaParams {
+    /// The oil volume whose expansion goes into the reservoir, m³.
+    pub fn thermal_oil_volume_m3(&self) -> f64 {
+        self.gas.oil_volume_m3
+    }
 }
 
 /// How the bypass grooves act: the VSA itself and its two passive baselines.
@@ -579,12 +628,23 @@ impl VsaDamper {
         }
     }
 
-    /// Gauge gas pressure with the piston at `position_m`, Pa.
+    /// Gauge gas pressure with the piston at `position_m` and the damper at its own oil
+    /// temperature, Pa.
     #[inline]
     pub fn gas_pressure_pa(&self, position_m: f64) -> f64 {
-        self.params
-            .gas
-            .pressure_pa(position_m, self.rod_area_m2, self.params.travel_range_m)
+        self.gas_pressure_at_pa(position_m, self.oil.temperature_c)
+    }
+
+    /// Gauge gas pressure with the piston at `position_m` and the damper at
+    /// `temperature_c`, Pa.
+    #[inline]
+    pub fn gas_pressure_at_pa(&self, position_m: f64, temperature_c: f64) -> f64 {
+        self.params.gas.pressure_at_pa(
+            position_m,
+            temperature_c,
+            self.rod_area_m2,
+            self.params.travel_range_m,
+        )
     }
 
     /// Evaluate at a given bypass open fraction instead of a position (the tabulated fast
@@ -608,7 +668,7 @@ impl VsaDamper {
     pub fn solve_at(&self, position_m: f64, velocity_m_s: f64, oil: &OilState) -> VsaSolution {
         self.solve(
             self.bypass_open_fraction(position_m),
-            self.gas_pressure_pa(position_m),
+            self.gas_pressure_at_pa(position_m, oil.temperature_c),
             velocity_m_s,
             oil,
         )
