@@ -41,6 +41,24 @@ fn worst_ratio(exact: &VsaDamper, table: &TabulatedVsa, temp_c: f64, cavitating:
                     e.force_n
                 );
                 assert_eq!(t.cavitating > 0.0, e.cavitating > 0.0, "x = {x} v = {v}");
+                // Chamber pressures rebuilt from the table: within 0.5 % of the larger
+                // chamber's gauge pressure or 2 kPa.
+                for (tp, ep) in [
+                    (t.rebound_chamber_pressure_pa, e.rebound_chamber_pressure_pa),
+                    (
+                        t.compression_chamber_pressure_pa,
+                        e.compression_chamber_pressure_pa,
+                    ),
+                ] {
+                    let scale = e
+                        .rebound_chamber_pressure_pa
+                        .abs()
+                        .max(e.compression_chamber_pressure_pa.abs());
+                    assert!(
+                        (tp - ep).abs() <= (0.005 * scale).max(2e3),
+                        "x = {x} v = {v}: chamber {tp} vs {ep} Pa"
+                    );
+                }
             }
         }
     }

@@ -284,7 +284,7 @@ impl TabulatedVsa {
         let gas = -p_gas * a_g;
         let friction = ex.friction().force_n(velocity_m_s);
         let (f_h, drop) = self.lookup(phi, velocity_m_s, temperature_c);
-        // Cavitation (see `VsaDamper::solve`): the emptied chamber is held at p_cav.
+        // Cavitation (see `VsaDamper::solve`): the chamber being refilled is held at p_cav.
         let p_cav = ex.params().cavitation_pressure_abs_pa - ATMOSPHERIC_PRESSURE_PA;
         let deficit = p_cav - (p_gas - drop);
         if velocity_m_s < 0.0 && deficit > 0.0 {
@@ -303,10 +303,28 @@ impl TabulatedVsa {
         } else {
             0.0
         };
+        // The chamber pressures follow from the two tabulated numbers. Rebound:
+        // F_h = P2·(A_h − A_g) + P1·A_g with P1 the drop, p_c = max(p_gas − P1, p_cav),
+        // p_r = p_c + P2. Compression: F_h = −P3·(A_h − A_g) − P4·A_g with P3 − P4 the
+        // drop, so P4 = −(F_h + drop·(A_h − A_g))/A_h, p_c = p_gas + P4, p_r = p_gas − drop.
+        let a_h = ex.piston_area_m2();
+        let annulus = a_h - a_g;
+        let (p_cmp, p_reb) = if velocity_m_s > 0.0 {
+            let p_c = (p_gas - drop).max(p_cav);
+            (p_c, p_c + (f_h - drop * a_g) / annulus)
+        } else if velocity_m_s < 0.0 {
+            (p_gas - (f_h + drop * annulus) / a_h, p_gas - drop)
+        } else {
+            (p_gas, p_gas)
+        };
         DamperState {
             force_n: f_h + cav + gas + friction,
             gas_force_n: gas,
             friction_force_n: friction,
+            rebound_chamber_pressure_pa: p_reb,
+            compression_chamber_pressure_pa: p_cmp,
+            rebound_chamber_abs_pressure_pa: p_reb + ATMOSPHERIC_PRESSURE_PA,
+            compression_chamber_abs_pressure_pa: p_cmp + ATMOSPHERIC_PRESSURE_PA,
             reservoir_pressure_pa: p_gas,
             bypass_open_fraction: phi,
             cavitating: f64::from(u8::from(cav != 0.0)),
