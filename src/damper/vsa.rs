@@ -23,7 +23,8 @@
 //! a positive push). The gas alone gives `−P0·A_g`, the rod's static push-out force.
 
 use super::flow::{
-    BypassGrooves, DoubleLandCheckValve, NotchedValve, Orifice, Restriction, ValveTopology,
+    BypassGrooves, DoubleLandCheckValve, NotchedValve, Orifice, Restriction, ValveOpening,
+    ValveTopology,
 };
 use super::oil::{OilSpec, OilState};
 use super::solve::{PRESSURE_ATOL_PA, PRESSURE_RTOL, brent};
@@ -294,12 +295,22 @@ struct PreparedNotched<'a> {
     valve: &'a NotchedValve,
     notch: Restriction,
     gap: VariableSlit,
+    /// Opening `f = max(a·Δp − b, 0)` (both valve kinds are linear above crack).
+    opening_per_pa: f64,
+    opening_offset_m: f64,
+}
+
+impl PreparedNotched<'_> {
+    #[inline]
+    fn opening_at(&self, dp_pa: f64) -> f64 {
+        (self.opening_per_pa * dp_pa - self.opening_offset_m).max(0.0)
+    }
 }
 
 impl PreparedValve for PreparedNotched<'_> {
     #[inline]
     fn flow(&self, dp_pa: f64) -> f64 {
-        let f = self.valve.opening.opening_m(dp_pa);
+        let f = self.opening_at(dp_pa);
         let gap = if f > 0.0 {
             self.gap.at(f).flow_m3_s(dp_pa)
         } else {
@@ -309,7 +320,8 @@ impl PreparedValve for PreparedNotched<'_> {
     }
     #[inline]
     fn opening(&self, dp_pa: f64) -> f64 {
-        self.valve.opening.opening_m(dp_pa)
+        let _ = self.valve;
+        self.opening_at(dp_pa)
     }
     fn upper_bound(&self, q: f64) -> f64 {
         self.notch.pressure_drop_pa(q)
@@ -319,7 +331,23 @@ impl PreparedValve for PreparedNotched<'_> {
 impl ValveLaw for NotchedValve {
     type Prepared<'a> = PreparedNotched<'a>;
     fn prepare(&self, oil: &OilState) -> PreparedNotched<'_> {
+        let (opening_per_pa, opening_offset_m) = match &self.opening {
+            ValveOpening::Spring(d) => (
+                d.force_area_m2 / d.spring_rate_n_m,
+                d.preload_n / d.spring_rate_n_m,
+            ),
+            ValveOpening::Shim {
+                plate,
+                seat_radius_m,
+                preload_deflection_m,
+            } => (
+                plate.deflection_per_pa(*seat_radius_m),
+                *preload_deflection_m,
+            ),
+        };
         PreparedNotched {
+            opening_per_pa,
+            opening_offset_m,
             valve: self,
             notch: self.notch(oil),
             gap: VariableSlit::new(
@@ -396,25 +424,27 @@ fn solve_path<V: ValveLaw>(
     let orifice = orifice.restriction(oil);
     // Padded so that rounding cannot leave the residual at `hi` a hair below zero.
     let hi = valve.upper_bound(q) * (1.0 + 1e-9) + 1e-3;
-    let p_v = match bypass.map(|b| b.restriction(oil)) {
-        None => brent(
-            |p| valve.flow(p) - q,
-            0.0,
-            hi,
-            PRESSURE_RTOL,
-            PRESSURE_ATOL_PA,
-        ),
-        Some(b) => brent(
-            |p| {
-                let qv = valve.flow(p);
-                qv + b.flow_m3_s(p + orifice.pressure_drop_pa(qv)) - q
-            },
-            0.0,
-            hi,
-            PRESSURE_RTOL,
-            PRESSURE_ATOL_PA,
-        ),
+    let b = bypass.map(|b| b.restriction(oil));
+    let residual = |p: f64| {
+        let qv = valve.flow(p);
+        match &b {
+            None => qv - q,
+            Some(b) => qv + b.flow_m3_s(p + orifice.pressure_drop_pa(qv)) - q,
+        }
     };
+    // Narrow the closed-form bracket geometrically first (it can lie orders of magnitude
+    // above the root once a valve opens): Brent then starts within a factor of 2.
+    let (mut lo, mut up) = (0.0, hi);
+    let mut p = 1e3_f64.min(0.25 * hi);
+    while p < hi {
+        if residual(p) >= 0.0 {
+            up = p;
+            break;
+        }
+        lo = p;
+        p *= 2.0;
+    }
+    let p_v = brent(residual, lo, up, PRESSURE_RTOL, PRESSURE_ATOL_PA);
     let q_valve = match bypass {
         None => q,
         Some(_) => valve.flow(p_v).min(q),
