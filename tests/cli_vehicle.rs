@@ -333,3 +333,85 @@ fn load_cases_move_the_pistons_as_the_lever_rule_says() {
         "{err}"
     );
 }
+
+/// `road --points` queries any road at arbitrary (x, y); on the wheel tracks it must give
+/// the two-track export's heights (the same road, two ways of asking), and a malformed
+/// points file is an error naming the file and the line.
+#[test]
+fn road_points_query_matches_the_track_export_and_rejects_bad_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().join("tracks");
+    ok(&[
+        "road",
+        "roads/iso8608_c.toml",
+        "--length-m",
+        "20",
+        "--track-width-m",
+        "1.5",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    let tracks: Vec<Vec<f64>> = std::fs::read_to_string(d.join("road.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let pts = dir.path().join("points.csv");
+    let mut text = String::from("x_m,y_m\n");
+    for r in tracks.iter().step_by(7) {
+        text.push_str(&format!("{},0.75\n{},-0.75\n", r[0], r[0]));
+    }
+    std::fs::write(&pts, text).unwrap();
+    let q = dir.path().join("q");
+    ok(&[
+        "road",
+        "roads/iso8608_c.toml",
+        "--points",
+        pts.to_str().unwrap(),
+        "--out",
+        q.to_str().unwrap(),
+    ]);
+    let heights: Vec<Vec<f64>> = std::fs::read_to_string(q.join("heights.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    for (k, r) in tracks.iter().step_by(7).enumerate() {
+        let (left, right) = (&heights[2 * k], &heights[2 * k + 1]);
+        assert!((left[0] - r[0]).abs() < 1e-12 && (left[1] - 0.75).abs() < 1e-12);
+        assert!(
+            (left[2] - r[1]).abs() < 1e-12,
+            "x {}: {} vs {}",
+            r[0],
+            left[2],
+            r[1]
+        );
+        assert!(
+            (right[2] - r[2]).abs() < 1e-12,
+            "x {}: {} vs {}",
+            r[0],
+            right[2],
+            r[2]
+        );
+    }
+    for (bad, what) in [
+        ("x_m,y_m\n1.0,nan\n", "line 2"),
+        ("x_m,z_m\n1.0,2.0\n", "y_m"),
+        ("x_m,y_m\n1.0,2.0\n3.0\n", "line 3"),
+    ] {
+        std::fs::write(&pts, bad).unwrap();
+        let o = vsasim(&[
+            "road",
+            "roads/iso8608_c.toml",
+            "--points",
+            pts.to_str().unwrap(),
+            "--out",
+            q.to_str().unwrap(),
+        ]);
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("points.csv") && err.contains(what), "{err}");
+    }
+}

@@ -7,7 +7,7 @@ use clap::{Args, Subcommand};
 use super::{check_positive, write_csv};
 use crate::damper::DamperSpec;
 use crate::output::OutputDir;
-use crate::road::{load_road, sample_tracks};
+use crate::road::{Road, load_road, sample_tracks};
 use crate::sim::statics::{RigExcitation, rig};
 use crate::sim::{CsvObserver, Observer, RunSetup, Scenario, build_dampers, run};
 use crate::vehicle::{CornerId, VehicleConfig};
@@ -37,9 +37,13 @@ pub struct RunArgs {
 pub struct RoadArgs {
     /// Road file (roads/*.toml).
     road: PathBuf,
-    /// Length to sample, m.
+    /// Length to sample along the two wheel tracks, m (not with --points).
+    #[arg(long, required_unless_present = "points", conflicts_with = "points")]
+    length_m: Option<f64>,
+    /// Query the road at the points of a CSV file with columns `x_m,y_m` (any road kind):
+    /// writes `heights.csv` (`x_m,y_m,z_m`).
     #[arg(long)]
-    length_m: f64,
+    points: Option<PathBuf>,
     /// Distance between the left and right wheel tracks, m.
     #[arg(long, default_value_t = 1.5)]
     track_width_m: f64,
@@ -198,15 +202,85 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `road --points`: the road's height at every (x, y) of a CSV file.
+fn road_points(a: &RoadArgs, points: &std::path::Path) -> anyhow::Result<()> {
+    let road = load_road(&a.road)?;
+    let text = crate::input::read_text(points)?;
+    let mut lines = text.lines().enumerate();
+    let bad =
+        |line: usize, what: String| anyhow::anyhow!("{}: line {line}: {what}", points.display());
+    let (_, header) = lines
+        .next()
+        .ok_or_else(|| bad(1, "empty file: expected a header `x_m,y_m`".into()))?;
+    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    let at = |name: &str| {
+        cols.iter().position(|c| *c == name).ok_or_else(|| {
+            bad(
+                1,
+                format!("no column `{name}` in the header `{header}` (expected x_m,y_m)"),
+            )
+        })
+    };
+    let (ix, iy) = (at("x_m")?, at("y_m")?);
+    let mut rows = Vec::new();
+    for (i, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        if f.len() != cols.len() {
+            return Err(bad(
+                i + 1,
+                format!("{} values where the header has {}", f.len(), cols.len()),
+            ));
+        }
+        let num = |k: usize, name: &str| -> anyhow::Result<f64> {
+            match f[k].parse::<f64>() {
+                Ok(v) if v.is_finite() && v.abs() <= 1e7 => Ok(v),
+                Ok(v) => Err(bad(
+                    i + 1,
+                    format!("{name} = {v}: a position must be finite and within 10,000 km"),
+                )),
+                Err(_) => Err(bad(i + 1, format!("{name} = `{}`: not a number", f[k]))),
+            }
+        };
+        let (x, y) = (num(ix, "x_m")?, num(iy, "y_m")?);
+        rows.push(vec![x, y, road.height_m(x, y)]);
+        if rows.len() > 10_000_000 {
+            return Err(bad(i + 1, "more than 1e7 points".into()));
+        }
+    }
+    if rows.is_empty() {
+        return Err(bad(2, "no points after the header".into()));
+    }
+    let out = OutputDir::prepare(&a.out, &["heights.csv"], &[])?;
+    let path = out.dir().join("heights.csv");
+    write_csv(&path, &["x_m", "y_m", "z_m"], rows.iter().cloned())?;
+    println!(
+        "{}: {} points of {}; wrote {}",
+        road.name,
+        rows.len(),
+        points.display(),
+        path.display()
+    );
+    Ok(())
+}
+
 pub fn road_cmd(a: &RoadArgs) -> anyhow::Result<()> {
-    check_positive("--length-m", &[a.length_m])?;
+    if let Some(p) = &a.points {
+        return road_points(a, p);
+    }
+    let length_m = a
+        .length_m
+        .expect("clap requires --length-m without --points");
+    check_positive("--length-m", &[length_m])?;
     check_positive("--track-width-m", &[a.track_width_m])?;
     check_positive("--step-m", &[a.step_m])?;
-    let rows = a.length_m / a.step_m;
+    let rows = length_m / a.step_m;
     if rows > 1e7 {
         anyhow::bail!(
             "--length-m {} with --step-m {}: {rows:.3e} samples; at most 1e7 (use a larger step)",
-            a.length_m,
+            length_m,
             a.step_m
         );
     }
@@ -219,7 +293,7 @@ pub fn road_cmd(a: &RoadArgs) -> anyhow::Result<()> {
     let road = load_road(&a.road)?;
     let out = OutputDir::prepare(&a.out, &["road.csv", "road.png"], &[])?;
     let out = out.dir();
-    let rows = sample_tracks(&road, a.length_m, a.track_width_m, a.step_m);
+    let rows = sample_tracks(&road, length_m, a.track_width_m, a.step_m);
     let path = out.join("road.csv");
     write_csv(
         &path,
@@ -244,7 +318,7 @@ pub fn road_cmd(a: &RoadArgs) -> anyhow::Result<()> {
         "{}: {} samples over {} m, r.m.s. left {:.2} mm, right {:.2} mm; wrote {}",
         road.name,
         rows.len(),
-        a.length_m,
+        length_m,
         rms(1) * 1e3,
         rms(2) * 1e3,
         path.display()
