@@ -190,26 +190,26 @@ pub struct DoubleLandCheckValve {
 }
 
 impl DoubleLandCheckValve {
-    /// The two lands as slits at gap `gap_m`: (inner, outer).
+    /// The valve in one oil state: both lands' coefficients computed once.
     #[inline]
-    fn lands(&self, gap_m: f64, oil: &OilState) -> (Restriction, Restriction) {
+    pub fn prepare(&self, oil: &OilState) -> PreparedCheckValve {
         let tau = 2.0 * std::f64::consts::PI;
-        (
-            Restriction::slit(
+        PreparedCheckValve {
+            inner: VariableSlit::new(
                 tau * self.inner_land_radius_m,
-                gap_m,
                 self.inner_land_width_m,
                 self.slit_loss,
                 oil,
             ),
-            Restriction::slit(
+            outer: VariableSlit::new(
                 tau * self.outer_land_radius_m,
-                gap_m,
                 self.outer_land_width_m,
                 self.slit_loss,
                 oil,
             ),
-        )
+            disc: self.disc,
+            seat_clearance_m: self.seat_clearance_m,
+        }
     }
 
     /// Gap height at `dp_pa`, m.
@@ -228,15 +228,70 @@ impl DoubleLandCheckValve {
     /// Flow at pressure drop `dp_pa`, m³/s: both lands in parallel.
     #[inline]
     pub fn flow_m3_s(&self, dp_pa: f64, oil: &OilState) -> f64 {
-        let (a, b) = self.lands(self.gap_m(dp_pa), oil);
-        a.flow_m3_s(dp_pa) + b.flow_m3_s(dp_pa)
+        self.prepare(oil).flow_m3_s(dp_pa)
     }
 
     /// A pressure that surely passes `q_m3_s` (the inner land at the bare clearance alone
     /// would), for bracketing.
     pub fn pressure_upper_bound_pa(&self, q_m3_s: f64, oil: &OilState) -> f64 {
-        self.lands(self.seat_clearance_m, oil)
-            .0
+        self.prepare(oil).pressure_upper_bound_pa(q_m3_s)
+    }
+}
+
+/// A slit of fixed width and flow length whose height varies (a valve gap), in one oil
+/// state: `R_l = a/h³`, `K = c/h²` (the law of [`Restriction::slit`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VariableSlit {
+    laminar_h3: f64,
+    kinetic_h2: f64,
+}
+
+impl VariableSlit {
+    /// Width `b`, flow length `L`, loss coefficient `ζ`, in `oil`.
+    pub fn new(width_m: f64, length_m: f64, loss: f64, oil: &OilState) -> Self {
+        Self {
+            laminar_h3: 12.0 * oil.dynamic_viscosity_pa_s * length_m / width_m,
+            kinetic_h2: loss * 0.5 * oil.density_kg_m3 / (width_m * width_m),
+        }
+    }
+
+    /// The slit at height `h_m`.
+    #[inline]
+    pub fn at(&self, h_m: f64) -> Restriction {
+        Restriction {
+            laminar_pa_s_m3: self.laminar_h3 / (h_m * h_m * h_m),
+            kinetic_pa_s2_m6: self.kinetic_h2 / (h_m * h_m),
+        }
+    }
+}
+
+/// A [`DoubleLandCheckValve`] in one oil state (what the solver evaluates many times).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreparedCheckValve {
+    inner: VariableSlit,
+    outer: VariableSlit,
+    disc: SpringLoadedDisc,
+    seat_clearance_m: f64,
+}
+
+impl PreparedCheckValve {
+    /// Gap height at `dp_pa`, m.
+    #[inline]
+    pub fn gap_m(&self, dp_pa: f64) -> f64 {
+        self.seat_clearance_m + self.disc.opening_m(dp_pa)
+    }
+
+    /// Flow at pressure drop `dp_pa`, m³/s: both lands in parallel.
+    #[inline]
+    pub fn flow_m3_s(&self, dp_pa: f64) -> f64 {
+        let g = self.gap_m(dp_pa);
+        self.inner.at(g).flow_m3_s(dp_pa) + self.outer.at(g).flow_m3_s(dp_pa)
+    }
+
+    /// A pressure that surely passes `q_m3_s`: the inner land at the bare clearance.
+    pub fn pressure_upper_bound_pa(&self, q_m3_s: f64) -> f64 {
+        self.inner
+            .at(self.seat_clearance_m)
             .pressure_drop_pa(q_m3_s)
     }
 }
@@ -260,6 +315,25 @@ pub enum ValveOpening {
 }
 
 impl ValveOpening {
+    /// The opening law above crack as `f = a·ΔP − b`: (a in m/Pa, b in m). Both kinds
+    /// are linear in the pressure.
+    pub fn linear_law(&self) -> (f64, f64) {
+        match self {
+            Self::Spring(d) => (
+                d.force_area_m2 / d.spring_rate_n_m,
+                d.preload_n / d.spring_rate_n_m,
+            ),
+            Self::Shim {
+                plate,
+                seat_radius_m,
+                preload_deflection_m,
+            } => (
+                plate.deflection_per_pa(*seat_radius_m),
+                *preload_deflection_m,
+            ),
+        }
+    }
+
     /// Opening at pressure drop `dp_pa`, m.
     #[inline]
     pub fn opening_m(&self, dp_pa: f64) -> f64 {
@@ -348,15 +422,21 @@ impl NotchedValve {
         self.notch_width_m * self.notch_height_m
     }
 
-    /// Open area of the valve gap at `dp_pa`, m².
-    pub fn gap_area_m2(&self, dp_pa: f64) -> f64 {
-        self.gap_circumference_m * self.opening.opening_m(dp_pa)
-    }
-
-    /// Flow through the opened valve gap alone at `dp_pa`, m³/s.
+    /// The valve in one oil state: notch, gap and opening law computed once.
     #[inline]
-    pub fn gap_flow_m3_s(&self, dp_pa: f64, oil: &OilState) -> f64 {
-        self.gap_flow_at_opening(self.opening.opening_m(dp_pa), dp_pa, oil)
+    pub fn prepare(&self, oil: &OilState) -> PreparedNotchedValve {
+        let (opening_per_pa, opening_offset_m) = self.opening.linear_law();
+        PreparedNotchedValve {
+            notch: self.notch(oil),
+            gap: VariableSlit::new(
+                self.gap_circumference_m,
+                self.land_width_m,
+                self.slit_loss,
+                oil,
+            ),
+            opening_per_pa,
+            opening_offset_m,
+        }
     }
 
     #[inline]
@@ -374,7 +454,7 @@ impl NotchedValve {
     /// Parallel topology: flow through notch and gap at pressure drop `dp_pa`, m³/s.
     #[inline]
     pub fn flow_m3_s(&self, dp_pa: f64, oil: &OilState) -> f64 {
-        self.notch(oil).flow_m3_s(dp_pa) + self.gap_flow_m3_s(dp_pa, oil)
+        self.prepare(oil).flow_m3_s(dp_pa)
     }
 
     /// Series-literal topology: pressure drop for flow `q_m3_s`, and the opening.
@@ -394,6 +474,41 @@ impl NotchedValve {
         }
         let f = super::solve::brent(|f| q_of_f(f) - q_m3_s, 0.0, hi, 1e-12, 1e-15);
         (notch_dp + self.opening.pressure_for_opening_pa(f), f)
+    }
+}
+
+/// A [`NotchedValve`] in one oil state (what the solver evaluates many times).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreparedNotchedValve {
+    notch: Restriction,
+    gap: VariableSlit,
+    /// Opening `f = max(a·Δp − b, 0)`.
+    opening_per_pa: f64,
+    opening_offset_m: f64,
+}
+
+impl PreparedNotchedValve {
+    /// Valve opening at `dp_pa`, m.
+    #[inline]
+    pub fn opening_m(&self, dp_pa: f64) -> f64 {
+        (self.opening_per_pa * dp_pa - self.opening_offset_m).max(0.0)
+    }
+
+    /// Parallel topology: flow through notch and gap at `dp_pa`, m³/s.
+    #[inline]
+    pub fn flow_m3_s(&self, dp_pa: f64) -> f64 {
+        let f = self.opening_m(dp_pa);
+        let gap = if f > 0.0 {
+            self.gap.at(f).flow_m3_s(dp_pa)
+        } else {
+            0.0
+        };
+        self.notch.flow_m3_s(dp_pa) + gap
+    }
+
+    /// A pressure that surely passes `q_m3_s`: the notch alone.
+    pub fn pressure_upper_bound_pa(&self, q_m3_s: f64) -> f64 {
+        self.notch.pressure_drop_pa(q_m3_s)
     }
 }
 

@@ -188,18 +188,7 @@ impl TabulatedVsa {
 
     /// The temperatures the table covers, °C.
     pub fn temperature_range_c(&self) -> (f64, f64) {
-        let last = (self.nt - 1) as f64;
-        let hi = if last <= self.k_fine {
-            self.t0_c + last * 0.5 * self.dt_c
-        } else {
-            self.t_fine_c + (last - self.k_fine) * self.dt_c
-        };
-        (self.t0_c, hi)
-    }
-
-    /// Number of temperature nodes.
-    pub fn temperature_nodes(&self) -> usize {
-        self.nt
+        (self.t0_c, self.node_c(self.nt - 1))
     }
 
     /// Hydraulic force (no gas, friction or cavitation) and the cavitation drop at open

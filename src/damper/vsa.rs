@@ -23,8 +23,8 @@
 //! a positive push). The gas alone gives `−P0·A_g`, the rod's static push-out force.
 
 use super::flow::{
-    BypassGrooves, DoubleLandCheckValve, NotchedValve, Orifice, Restriction, ValveOpening,
-    ValveTopology,
+    BypassGrooves, DoubleLandCheckValve, NotchedValve, Orifice, PreparedCheckValve,
+    PreparedNotchedValve, ValveTopology,
 };
 use super::oil::{OilSpec, OilState};
 use super::solve::{PRESSURE_ATOL_PA, PRESSURE_RTOL, brent};
@@ -253,12 +253,10 @@ pub struct ElementFlow {
 }
 
 /// A valve whose flow is an explicit monotone function of its pressure drop, with its
-/// oil-dependent coefficients computed once per solve.
+/// oil-dependent coefficients computed once per solve (the laws live in `flow.rs`).
 trait ValveLaw {
-    type Prepared<'a>: PreparedValve
-    where
-        Self: 'a;
-    fn prepare(&self, oil: &OilState) -> Self::Prepared<'_>;
+    type Prepared: PreparedValve;
+    fn prepare_for(&self, oil: &OilState) -> Self::Prepared;
 }
 
 trait PreparedValve {
@@ -268,140 +266,45 @@ trait PreparedValve {
     fn upper_bound(&self, q: f64) -> f64;
 }
 
-/// A slit of fixed width and length whose height varies: `R_l = a/h³`, `K = c/h²`.
-#[derive(Clone, Copy)]
-struct VariableSlit {
-    laminar_h3: f64,
-    kinetic_h2: f64,
-}
-
-impl VariableSlit {
-    fn new(width_m: f64, length_m: f64, loss: f64, oil: &OilState) -> Self {
-        Self {
-            laminar_h3: 12.0 * oil.dynamic_viscosity_pa_s * length_m / width_m,
-            kinetic_h2: loss * 0.5 * oil.density_kg_m3 / (width_m * width_m),
-        }
-    }
-    #[inline]
-    fn at(&self, h_m: f64) -> Restriction {
-        Restriction {
-            laminar_pa_s_m3: self.laminar_h3 / (h_m * h_m * h_m),
-            kinetic_pa_s2_m6: self.kinetic_h2 / (h_m * h_m),
-        }
-    }
-}
-
-struct PreparedNotched<'a> {
-    valve: &'a NotchedValve,
-    notch: Restriction,
-    gap: VariableSlit,
-    /// Opening `f = max(a·Δp − b, 0)` (both valve kinds are linear above crack).
-    opening_per_pa: f64,
-    opening_offset_m: f64,
-}
-
-impl PreparedNotched<'_> {
-    #[inline]
-    fn opening_at(&self, dp_pa: f64) -> f64 {
-        (self.opening_per_pa * dp_pa - self.opening_offset_m).max(0.0)
-    }
-}
-
-impl PreparedValve for PreparedNotched<'_> {
-    #[inline]
-    fn flow(&self, dp_pa: f64) -> f64 {
-        let f = self.opening_at(dp_pa);
-        let gap = if f > 0.0 {
-            self.gap.at(f).flow_m3_s(dp_pa)
-        } else {
-            0.0
-        };
-        self.notch.flow_m3_s(dp_pa) + gap
-    }
-    #[inline]
-    fn opening(&self, dp_pa: f64) -> f64 {
-        let _ = self.valve;
-        self.opening_at(dp_pa)
-    }
-    fn upper_bound(&self, q: f64) -> f64 {
-        self.notch.pressure_drop_pa(q)
-    }
-}
-
 impl ValveLaw for NotchedValve {
-    type Prepared<'a> = PreparedNotched<'a>;
-    fn prepare(&self, oil: &OilState) -> PreparedNotched<'_> {
-        let (opening_per_pa, opening_offset_m) = match &self.opening {
-            ValveOpening::Spring(d) => (
-                d.force_area_m2 / d.spring_rate_n_m,
-                d.preload_n / d.spring_rate_n_m,
-            ),
-            ValveOpening::Shim {
-                plate,
-                seat_radius_m,
-                preload_deflection_m,
-            } => (
-                plate.deflection_per_pa(*seat_radius_m),
-                *preload_deflection_m,
-            ),
-        };
-        PreparedNotched {
-            opening_per_pa,
-            opening_offset_m,
-            valve: self,
-            notch: self.notch(oil),
-            gap: VariableSlit::new(
-                self.gap_circumference_m,
-                self.land_width_m,
-                self.slit_loss,
-                oil,
-            ),
-        }
+    type Prepared = PreparedNotchedValve;
+    fn prepare_for(&self, oil: &OilState) -> PreparedNotchedValve {
+        self.prepare(oil)
     }
 }
 
-struct PreparedCheck<'a> {
-    valve: &'a DoubleLandCheckValve,
-    inner: VariableSlit,
-    outer: VariableSlit,
-}
-
-impl PreparedValve for PreparedCheck<'_> {
+impl PreparedValve for PreparedNotchedValve {
     #[inline]
     fn flow(&self, dp_pa: f64) -> f64 {
-        let g = self.valve.gap_m(dp_pa);
-        self.inner.at(g).flow_m3_s(dp_pa) + self.outer.at(g).flow_m3_s(dp_pa)
+        self.flow_m3_s(dp_pa)
     }
     #[inline]
     fn opening(&self, dp_pa: f64) -> f64 {
-        self.valve.gap_m(dp_pa)
+        self.opening_m(dp_pa)
     }
     fn upper_bound(&self, q: f64) -> f64 {
-        self.inner
-            .at(self.valve.seat_clearance_m)
-            .pressure_drop_pa(q)
+        self.pressure_upper_bound_pa(q)
     }
 }
 
 impl ValveLaw for DoubleLandCheckValve {
-    type Prepared<'a> = PreparedCheck<'a>;
-    fn prepare(&self, oil: &OilState) -> PreparedCheck<'_> {
-        let tau = 2.0 * std::f64::consts::PI;
-        PreparedCheck {
-            valve: self,
-            inner: VariableSlit::new(
-                tau * self.inner_land_radius_m,
-                self.inner_land_width_m,
-                self.slit_loss,
-                oil,
-            ),
-            outer: VariableSlit::new(
-                tau * self.outer_land_radius_m,
-                self.outer_land_width_m,
-                self.slit_loss,
-                oil,
-            ),
-        }
+    type Prepared = PreparedCheckValve;
+    fn prepare_for(&self, oil: &OilState) -> PreparedCheckValve {
+        self.prepare(oil)
+    }
+}
+
+impl PreparedValve for PreparedCheckValve {
+    #[inline]
+    fn flow(&self, dp_pa: f64) -> f64 {
+        self.flow_m3_s(dp_pa)
+    }
+    #[inline]
+    fn opening(&self, dp_pa: f64) -> f64 {
+        self.gap_m(dp_pa)
+    }
+    fn upper_bound(&self, q: f64) -> f64 {
+        self.pressure_upper_bound_pa(q)
     }
 }
 
@@ -420,7 +323,7 @@ fn solve_path<V: ValveLaw>(
     if q <= 0.0 {
         return PathSolution::default();
     }
-    let valve = valve.prepare(oil);
+    let valve = valve.prepare_for(oil);
     let orifice = orifice.restriction(oil);
     // Padded so that rounding cannot leave the residual at `hi` a hair below zero.
     let hi = valve.upper_bound(q) * (1.0 + 1e-9) + 1e-3;

@@ -169,7 +169,8 @@ impl MetricsAccumulator {
             a.energy_j += c.damper_power_w * dt;
             if let Some(t) = c.damper_thermal {
                 let o = a.oil.get_or_insert(OilAcc {
-                    // The state after this first step, less this step's share.
+                    // The state after the window's first step (its energy is counted in
+                    // `energy_j`: the window's balance is off by one step's heat).
                     start_c: t.temperature_c,
                     end_c: t.temperature_c,
                     max_c: t.temperature_c,
