@@ -44,7 +44,12 @@ fn kc_reports_roll_centres_roll_stiffness_and_camber_gain() {
     let k = j["axles"]["front"]["roll_stiffness_n_m_per_rad"]
         .as_f64()
         .unwrap();
-    let hand = t * t * (2.0 * kw) / 4.0 + 12000.0 * t * t;
+    let arb = vsasim::vehicle::VehicleConfig::load(
+        &common::root().join("vehicles/compact_sedan/vehicle.toml"),
+    )
+    .unwrap()
+    .anti_roll_bar_front_n_m;
+    let hand = t * t * (2.0 * kw) / 4.0 + arb * t * t;
     assert!((k / hand - 1.0).abs() < 1e-9, "{k} vs {hand}");
     // Left and right are mirror images.
     let (l, r) = (&j["corners"]["rl"], &j["corners"]["rr"]);

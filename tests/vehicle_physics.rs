@@ -25,8 +25,8 @@ const G: f64 = 9.81;
 #[test]
 fn static_corner_loads_match_hand_statics() {
     // Hand statics: axle loads from the sprung CoM position (moments about each axle),
-    // plus each corner's unsprung weight; spring force = sprung corner load / motion ratio
-    // less the damper's gas force (0.4 MPa × rod area).
+    // plus each corner's unsprung weight; spring force = (sprung corner load less the
+    // damper's gas force (0.4 MPa × rod area) through its motion ratio) / spring motion ratio.
     let cfg = vehicle("compact_sedan");
     let s = settle_statics(&cfg, None, 3.0).unwrap();
     let (ms, l, a) = (1442.0, 2.757, 1.371);
@@ -40,9 +40,9 @@ fn static_corner_loads_match_hand_statics() {
             "{id}: {} N vs hand {load} N",
             c.static_load_n
         );
-        let mr = c.motion_ratio;
+        let (mr, mr_s) = (c.motion_ratio, c.spring_motion_ratio);
         let k = if front { 29800.0 } else { 37100.0 };
-        let spring_deflection = (sprung / mr - gas) / k;
+        let spring_deflection = (sprung - gas * mr) / mr_s / k;
         assert!(
             (c.static_spring_deflection_m - spring_deflection).abs() < 1e-3,
             "{id}: spring {} vs {spring_deflection}",

@@ -18,7 +18,11 @@
 //! carrier, passes through the top mount (two equations). Velocities come from the same
 //! equations' Jacobian (d pose / d travel).
 
+pub mod table;
+
 use nalgebra::{Matrix6, Rotation3, Vector3, Vector6};
+
+pub use table::{TravelRow, TravelTable};
 
 /// A point or vector, m.
 pub type P3 = Vector3<f64>;

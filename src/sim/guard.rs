@@ -86,12 +86,14 @@ pub fn check_step_stability(
             continue;
         }
         let mr2 = c.motion_ratio * c.motion_ratio;
+        let mr2_spring = c.spring_motion_ratio * c.spring_motion_ratio;
         let arb = if c.id.is_front() {
             vehicle.anti_roll_bar_front_n_m
         } else {
             vehicle.anti_roll_bar_rear_n_m
         };
-        let k = c.tire.vertical_stiffness_n_m + c.spring_rate_n_m * mr2 + arb + c.stop_rate_n_m;
+        let k =
+            c.tire.vertical_stiffness_n_m + c.spring_rate_n_m * mr2_spring + arb + c.stop_rate_n_m;
         let center = d.bypass_span_m().map_or(0.0, |(lo, hi)| 0.5 * (lo + hi));
         let c_damper = damper_max_slope_n_s_m(d.as_ref(), center + c.piston_offset_m);
         let c_total = c.tire.vertical_damping_n_s_m + c_damper * mr2;

@@ -22,6 +22,8 @@ pub struct CornerStatics {
     pub wheel_rate_n_m: f64,
     /// Motion ratio.
     pub motion_ratio: f64,
+    /// Spring travel per wheel travel (at design).
+    pub spring_motion_ratio: f64,
     /// Tyre radial stiffness, N/m.
     pub tire_vertical_stiffness_n_m: f64,
     /// Spring compression from its free length at rest, m.
@@ -135,9 +137,13 @@ pub fn settle_statics(
         start_pose(cfg, &road, 0.0),
         dt,
     );
+    // Wheels free to roll while the car settles: a braked wheel's contact patch cannot
+    // move along the road, and with anti-dive/anti-squat geometry (the contact point moves
+    // fore-aft with travel) the tyre's longitudinal stiffness would hold the suspension
+    // away from its free equilibrium (a K&C rig's floating plates exist for this).
     let hold = vec![
         CornerInputs {
-            brake_torque_nm: 800.0,
+            brake_torque_nm: 0.0,
             ..CornerInputs::default()
         };
         cfg.corners.len()
@@ -177,8 +183,9 @@ pub fn settle_statics(
             CornerStatics {
                 static_load_n: o.tire.fz_n,
                 unsprung_mass_kg: subtree_mass(cfg, carrier),
-                wheel_rate_n_m: c.spring_rate_n_m * c.motion_ratio * c.motion_ratio,
+                wheel_rate_n_m: c.spring_rate_n_m * c.spring_motion_ratio * c.spring_motion_ratio,
                 motion_ratio: c.motion_ratio,
+                spring_motion_ratio: c.spring_motion_ratio,
                 tire_vertical_stiffness_n_m: c.tire.vertical_stiffness_n_m,
                 static_spring_deflection_m: o.spring_force_n / c.spring_rate_n_m,
                 static_suspension_travel_m: o.suspension_travel_m,

@@ -81,6 +81,8 @@ struct RawVehicle {
     anti_roll_bar_rear_n_m: f64,
     corners: BTreeMap<String, RawCorner>,
     #[serde(default)]
+    suspension: Option<String>,
+    #[serde(default)]
     kinematics: RawKinematics,
     #[serde(default)]
     load_cases: BTreeMap<String, RawLoadCase>,
@@ -297,6 +299,28 @@ fn axle_geometry(
     Ok(g)
 }
 
+/// A corner's travel table to `reach_m` either side of design, or as far as the linkage
+/// reaches (in 10 mm steps down to 20 mm; beyond the table the end motion ratios carry
+/// the lengths on).
+fn travel_table(
+    l: &crate::kinematics::Linkage,
+    reach_m: f64,
+    radius_m: f64,
+) -> Result<crate::kinematics::TravelTable, String> {
+    let mut reach = reach_m.clamp(0.02, 0.3);
+    loop {
+        match crate::kinematics::TravelTable::build(l, reach, 1e-3, radius_m) {
+            Ok(t) => return Ok(t),
+            Err(e) if reach <= 0.02 => {
+                return Err(format!(
+                    "the linkage does not solve 20 mm either side of design: {e}"
+                ));
+            }
+            Err(_) => reach = (reach - 0.01).max(0.02),
+        }
+    }
+}
+
 fn half() -> f64 {
     0.5
 }
@@ -309,7 +333,8 @@ struct RawCorner {
     steering_joint: Option<String>,
     #[serde(default)]
     wheel_joint: Option<String>,
-    motion_ratio: f64,
+    #[serde(default)]
+    motion_ratio: Option<f64>,
     spring_rate_n_m: f64,
     spring_preload_n: f64,
     bump_stop_clearance_m: f64,
@@ -331,8 +356,17 @@ pub struct CornerConfig {
     pub steering_joint: Option<String>,
     /// Wheel spin joint (continuous/revolute), if the wheel spins.
     pub wheel_joint: Option<String>,
-    /// Damper (and spring) travel per unit wheel travel.
+    /// Damper travel per unit wheel travel (at design, for a corner that follows its
+    /// linkage).
     pub motion_ratio: f64,
+    /// Spring travel per unit wheel travel (at design, for a corner that follows its
+    /// linkage; the damper's for a slider corner).
+    pub spring_motion_ratio: f64,
+    /// The corner's linkage (vehicle frame), when the simulation follows it.
+    pub linkage: Option<crate::kinematics::Linkage>,
+    /// The linkage tabulated over the corner's travel (to the stops and 30 mm beyond,
+    /// or as far as the linkage reaches), when the simulation follows it.
+    pub travel_table: Option<crate::kinematics::TravelTable>,
     /// Spring rate at the spring, N/m.
     pub spring_rate_n_m: f64,
     /// Spring force at the design position (joint zero), N.
@@ -390,6 +424,12 @@ pub struct VehicleConfig {
     pub kinematics_front: Option<SuspensionGeometry>,
     /// Suspension hardpoints of the rear axle, if given.
     pub kinematics_rear: Option<SuspensionGeometry>,
+    /// `true` when the simulation follows the hardpoints (key `suspension = "kinematic"`,
+    /// the default when hardpoints are given), `false` for vertical sliders.
+    pub kinematic_suspension: bool,
+    /// Where the hardpoint frame's origin is in the chassis link frame, m (found by
+    /// matching the hardpoints' wheel centres to the URDF's).
+    pub kinematics_origin_m: [f64; 3],
 
     /// Corners in fl, fr, rl, rr order.
     pub corners: Vec<CornerConfig>,
@@ -458,6 +498,38 @@ impl VehicleConfig {
                     Some(_) => Ok(()),
                 }
             };
+        let kinematics_front = raw
+            .kinematics
+            .front
+            .as_ref()
+            .map(|k| axle_geometry(path, "front", k))
+            .transpose()?;
+        let kinematics_rear = raw
+            .kinematics
+            .rear
+            .as_ref()
+            .map(|k| axle_geometry(path, "rear", k))
+            .transpose()?;
+        let has_hardpoints = kinematics_front.is_some() || kinematics_rear.is_some();
+        let kinematic_suspension = match raw.suspension.as_deref() {
+            None => has_hardpoints,
+            Some("kinematic") if has_hardpoints => true,
+            Some("kinematic") => {
+                return Err(bad(
+                    "suspension",
+                    "\"kinematic\"".into(),
+                    "needs hardpoints: a [kinematics.front] or [kinematics.rear] table",
+                ));
+            }
+            Some("slider") => false,
+            Some(other) => {
+                return Err(bad(
+                    "suspension",
+                    format!("\"{other}\""),
+                    "is \"kinematic\" (each corner follows its hardpoints) or \"slider\" (vertical sliders with constant motion ratios)",
+                ));
+            }
+        };
         let mut corners = Vec::new();
         for (id, c) in &raw.corners {
             let cid = CornerId::parse(id).ok_or_else(|| {
@@ -483,14 +555,67 @@ impl VehicleConfig {
                     &[UrdfJointKind::Continuous, UrdfJointKind::Revolute],
                 )?;
             }
-            let mr = pos(&k("motion_ratio"), c.motion_ratio)?;
-            if mr > 2.0 {
-                return Err(bad(
-                    &k("motion_ratio"),
-                    mr.to_string(),
-                    "a motion ratio above 2 is not a road-vehicle suspension",
-                ));
+            let geometry = if cid.is_front() {
+                kinematics_front.as_ref()
+            } else {
+                kinematics_rear.as_ref()
             }
+            .filter(|_| kinematic_suspension);
+            let tire_path = dir.join(&c.tire);
+            let tire = TireParams::load(&tire_path)?;
+            let (mr, spring_mr, linkage) = match (geometry, c.motion_ratio) {
+                (Some(g), Some(v)) => {
+                    return Err(bad(
+                        &k("motion_ratio"),
+                        v.to_string(),
+                        &format!(
+                            "the {} hardpoints give this corner's motion ratios (spring and damper lines from their mount points); remove the key, or set suspension = \"slider\"",
+                            g.kind()
+                        ),
+                    ));
+                }
+                (Some(g), None) => {
+                    let l = g.linkage(matches!(cid, CornerId::Fl | CornerId::Rl));
+                    let (st, _) = l
+                        .state(
+                            0.0,
+                            tire.unloaded_radius_m,
+                            &crate::kinematics::CarrierPose::default(),
+                        )
+                        .map_err(|e| bad(&k("kinematics"), "design".into(), &e.to_string()))?;
+                    for (what, v) in [
+                        ("damper", st.damper_motion_ratio),
+                        ("spring", st.spring_motion_ratio),
+                    ] {
+                        if !(0.2..=2.0).contains(&v) {
+                            return Err(bad(
+                                &k("kinematics"),
+                                format!("{what} motion ratio {v:.3} at design"),
+                                "the hardpoints must give a motion ratio in [0.2, 2] (road-vehicle suspensions)",
+                            ));
+                        }
+                    }
+                    (st.damper_motion_ratio, st.spring_motion_ratio, Some(l))
+                }
+                (None, None) => {
+                    return Err(bad(
+                        &k("motion_ratio"),
+                        "(missing)".into(),
+                        "a slider corner needs its motion ratio (or give the axle's hardpoints)",
+                    ));
+                }
+                (None, Some(v)) => {
+                    let mr = pos(&k("motion_ratio"), v)?;
+                    if mr > 2.0 {
+                        return Err(bad(
+                            &k("motion_ratio"),
+                            mr.to_string(),
+                            "a motion ratio above 2 is not a road-vehicle suspension",
+                        ));
+                    }
+                    (mr, mr, None)
+                }
+            };
             let damper: DamperSpec = match c.damper.parse::<DamperSpec>() {
                 Ok(s) => s.relative_to(dir),
                 Err(e) => {
@@ -501,8 +626,6 @@ impl VehicleConfig {
                     ));
                 }
             };
-            let tire_path = dir.join(&c.tire);
-            let tire = TireParams::load(&tire_path)?;
             let offset = c.piston_offset_from_groove_center_mm;
             if !offset.is_finite() {
                 return Err(bad(
@@ -517,6 +640,19 @@ impl VehicleConfig {
                 steering_joint: c.steering_joint.clone(),
                 wheel_joint: c.wheel_joint.clone(),
                 motion_ratio: mr,
+                spring_motion_ratio: spring_mr,
+                travel_table: match &linkage {
+                    Some(l) => Some(
+                        travel_table(
+                            l,
+                            c.bump_stop_clearance_m.max(c.rebound_stop_clearance_m) + 0.03,
+                            tire.unloaded_radius_m,
+                        )
+                        .map_err(|e| bad(&k("kinematics"), "travel".into(), &e))?,
+                    ),
+                    None => None,
+                },
+                linkage,
                 spring_rate_n_m: pos(&k("spring_rate_n_m"), c.spring_rate_n_m)?,
                 spring_preload_n: nonneg(&k("spring_preload_n"), c.spring_preload_n)?,
                 bump_stop_clearance_m: pos(&k("bump_stop_clearance_m"), c.bump_stop_clearance_m)?,
@@ -637,13 +773,15 @@ impl VehicleConfig {
                 1e6,
                 "coil springs of road vehicles",
             )?;
-            range(
-                &k("motion_ratio"),
-                c.motion_ratio,
-                0.2,
-                2.0,
-                "damper and spring travel per wheel travel of road-vehicle suspensions",
-            )?;
+            if let Some(v) = c.motion_ratio {
+                range(
+                    &k("motion_ratio"),
+                    v,
+                    0.2,
+                    2.0,
+                    "damper and spring travel per wheel travel of road-vehicle suspensions",
+                )?;
+            }
             range(
                 &k("spring_preload_n"),
                 c.spring_preload_n,
@@ -715,7 +853,7 @@ impl VehicleConfig {
                 items,
             });
         }
-        let cfg = Self {
+        let mut cfg = Self {
             load_cases,
             applied_load_case: None,
             path: path.to_path_buf(),
@@ -737,20 +875,13 @@ impl VehicleConfig {
             anti_roll_bar_rear_n_m: nonneg("anti_roll_bar_rear_n_m", raw.anti_roll_bar_rear_n_m)?,
             corners,
             urdf,
-            kinematics_front: raw
-                .kinematics
-                .front
-                .as_ref()
-                .map(|k| axle_geometry(path, "front", k))
-                .transpose()?,
-            kinematics_rear: raw
-                .kinematics
-                .rear
-                .as_ref()
-                .map(|k| axle_geometry(path, "rear", k))
-                .transpose()?,
+            kinematics_front,
+            kinematics_rear,
+            kinematic_suspension,
+            kinematics_origin_m: [0.0; 3],
         };
         cfg.check_structure()?;
+        cfg.kinematics_origin_m = cfg.hardpoint_origin()?;
         Ok(cfg)
     }
 
@@ -987,6 +1118,52 @@ impl VehicleConfig {
             }
         }
         Ok(())
+    }
+
+    /// The hardpoint frame's origin in the chassis link frame: the mean offset between the
+    /// URDF's wheel centres and the hardpoints' (every corner must agree within 10 mm, or
+    /// the two describe different cars).
+    fn hardpoint_origin(&self) -> Result<[f64; 3], VehicleError> {
+        let zero = self.urdf.zero_poses(Pose::identity());
+        let chassis = zero[&self.chassis_link].inverse();
+        let pairs: Vec<(&CornerConfig, DVec3)> = self
+            .corners
+            .iter()
+            .filter_map(|c| {
+                let l = c.linkage.as_ref()?;
+                let link = c
+                    .wheel_joint
+                    .as_deref()
+                    .and_then(|w| self.urdf.joints.iter().find(|j| j.name == w))
+                    .map_or(self.carrier_link(c), |j| j.child.as_str());
+                let urdf_wc = chassis * zero[link].translation;
+                let kin = DVec3::new(l.wheel_center.x, l.wheel_center.y, l.wheel_center.z);
+                Some((c, urdf_wc - kin))
+            })
+            .collect();
+        if pairs.is_empty() {
+            return Ok([0.0; 3]);
+        }
+        let mean = pairs.iter().map(|p| p.1).sum::<DVec3>() / pairs.len() as f64;
+        for (c, d) in &pairs {
+            let miss = (*d - mean).length();
+            if miss > 0.010 {
+                return Err(VehicleError::Input(InputError::BadElement {
+                    path: self.path.clone(),
+                    element: format!(
+                        "kinematics.{}.wheel_center",
+                        if c.id.is_front() { "front" } else { "rear" }
+                    ),
+                    value: format!(
+                        "corner {} {:.1} mm from the URDF's wheel centre",
+                        c.id.as_str(),
+                        miss * 1e3
+                    ),
+                    reason: "with the frames aligned by the mean offset, each hardpoint wheel centre must lie within 10 mm of its URDF wheel (same wheelbase and track)".into(),
+                }));
+            }
+        }
+        Ok(mean.to_array())
     }
 
     /// Total mass of all links, kg.

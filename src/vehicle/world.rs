@@ -10,8 +10,11 @@
 //! One step is a fixed pipeline of named stages ([`VehicleWorld::step`] reads as this list):
 //! 1. `set_steering`: the road-wheel angle of each steered corner;
 //! 2. `suspension_forces`: per corner, the prismatic joint's travel and rate give the
-//!    spring, bump/rebound-stop and damper forces (damper through the motion ratio), equal
-//!    and opposite between chassis and carrier along the joint axis;
+//!    wheel travel, and with it the spring, bump/rebound-stop and damper forces as
+//!    generalised forces along the travel (motion ratios constant for a slider, from the
+//!    linkage's table for a corner that follows its hardpoints, whose joint runs along the
+//!    design contact-point path and whose wheel pose follows the table), equal and
+//!    opposite between chassis and carrier along the joint axis;
 //! 3. `anti_roll_bars`: forces from the left–right travel difference of each axle;
 //! 4. `tyre_contact`: the wheel centre and the ground under it (a pure function of the road
 //!    and the wheel position, [`crate::contact`]);
@@ -32,8 +35,13 @@ use super::config::{CornerId, VehicleConfig};
 use super::urdf::{BuiltModel, UrdfJointKind, build};
 use crate::contact::Contact;
 use crate::damper::{Damper, DamperState, ThermalSpec, ThermalState};
+use crate::kinematics::{P3, TravelTable};
 use crate::road::Road;
 use crate::tire::{self, ContactKinematics, TireForces, TireState};
+
+fn v3(p: &P3) -> DVec3 {
+    DVec3::new(p.x, p.y, p.z)
+}
 
 /// What the tyres stand on.
 #[derive(Clone, Copy)]
@@ -64,7 +72,8 @@ pub struct CornerInputs {
 /// Per-corner outputs of a step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct CornerOutput {
-    /// Wheel travel along the joint, m (positive in bump/compression).
+    /// Wheel travel, m: the wheel centre's vertical displacement from design in the
+    /// chassis frame (positive in bump/compression).
     pub suspension_travel_m: f64,
     /// Its rate, m/s.
     pub suspension_velocity_m_s: f64,
@@ -78,7 +87,8 @@ pub struct CornerOutput {
     pub spring_force_n: f64,
     /// Stop force at the wheel, N (positive pushing the wheel down).
     pub stop_force_n: f64,
-    /// Total suspension force on the carrier along the joint axis, N.
+    /// Total suspension force along the wheel travel (the generalised force of spring,
+    /// damper and stops on the wheel, positive pushing it up), N.
     pub suspension_force_n: f64,
     /// Tyre forces and slips.
     pub tire: TireForces,
@@ -135,9 +145,32 @@ struct Wheel {
     spin_rad_s: f64,
 }
 
+/// A corner that follows its linkage: the carrier slides along a straight joint in the
+/// direction of the design contact point's path, and the linkage's table gives, at the
+/// travel, the spring and damper lengths and motion ratios (forces) and the carrier's
+/// rotation and wheel-centre displacement (the wheel's pose for the tyre).
+struct KinematicCorner {
+    table: TravelTable,
+    /// Wheel-centre vertical travel per unit joint travel.
+    travel_per_joint: f64,
+    /// The joint direction in the vehicle frame (unit).
+    axis_vehicle: DVec3,
+    /// Spring and damper lengths at design, m.
+    design_spring_m: f64,
+    design_damper_m: f64,
+    /// Vehicle frame → carrier body frame.
+    to_carrier: DQuat,
+    /// The design wheel centre in the carrier body frame, m.
+    center_body: DVec3,
+}
+
 struct Corner {
     id: CornerId,
     suspension: JointFrame,
+    kinematic: Option<KinematicCorner>,
+    /// The wheel's pose in the carrier body from the linkage at the current travel
+    /// (identity for a slider corner).
+    linkage_pose: Pose,
     steer: Option<Steer>,
     wheel: Option<Wheel>,
     steer_rad: f64,
@@ -169,15 +202,18 @@ impl Corner {
     /// Wheel joint frame in the carrier body at the current steering angle.
     fn wheel_frame(&self) -> Option<Pose> {
         let w = self.wheel.as_ref()?;
-        Some(match &self.steer {
-            Some(s) => {
-                s.origin
-                    * Pose::from_rotation(DQuat::from_axis_angle(s.axis, self.steer_rad))
-                    * s.origin.inverse()
-                    * w.frame
-            }
-            None => w.frame,
-        })
+        Some(
+            self.linkage_pose
+                * match &self.steer {
+                    Some(s) => {
+                        s.origin
+                            * Pose::from_rotation(DQuat::from_axis_angle(s.axis, self.steer_rad))
+                            * s.origin.inverse()
+                            * w.frame
+                    }
+                    None => w.frame,
+                },
+        )
     }
 }
 
@@ -261,7 +297,28 @@ impl VehicleWorld {
             .collect();
         let zero = config.urdf.zero_poses(Pose::identity());
         let root_pose = chassis_pose * zero[&config.chassis_link].inverse();
-        let model = build(&config.urdf, &mut world, root_pose, &merge);
+        // A corner that follows its linkage slides along the design contact point's path:
+        // its suspension joint's axis is set from the hardpoints.
+        let tables: Vec<Option<TravelTable>> = config
+            .corners
+            .iter()
+            .map(|c| c.travel_table.clone())
+            .collect();
+        let mut urdf = config.urdf.clone();
+        let chassis_rot = zero[&config.chassis_link].rotation;
+        for (c, t) in config.corners.iter().zip(&tables) {
+            if let Some(t) = t {
+                let a = t.contact_path_rate().normalize();
+                let j = urdf
+                    .joints
+                    .iter_mut()
+                    .find(|j| j.name == c.suspension_joint)
+                    .expect("validated joint");
+                let joint_rot = (zero[&j.parent] * j.origin).rotation;
+                j.axis = joint_rot.inverse() * (chassis_rot * DVec3::new(a.x, a.y, a.z));
+            }
+        }
+        let model = build(&urdf, &mut world, root_pose, &merge);
         let joint = |name: &str| {
             config
                 .urdf
@@ -283,6 +340,7 @@ impl VehicleWorld {
                     .local_frame1,
             }
         };
+        let mut tables = tables.into_iter();
         let corners = config
             .corners
             .iter()
@@ -311,9 +369,29 @@ impl VehicleWorld {
                         spin_rad_s: 0.0,
                     }
                 });
+                let suspension = frame_of(&c.suspension_joint);
+                let kinematic = tables.next().flatten().map(|table| {
+                    let a = table.contact_path_rate().normalize();
+                    let d = *table.design();
+                    let lo = model.link_offsets[&config.chassis_link].rotation;
+                    let vehicle_to_world =
+                        world.bodies[model.bodies[&config.chassis_link]].rotation() * lo;
+                    let carrier = *world.bodies[suspension.body2].rotation();
+                    KinematicCorner {
+                        travel_per_joint: a.z,
+                        axis_vehicle: DVec3::new(a.x, a.y, a.z),
+                        design_spring_m: d.spring_length_m,
+                        design_damper_m: d.damper_length_m,
+                        to_carrier: carrier.inverse() * vehicle_to_world,
+                        center_body: wheel.as_ref().map_or(DVec3::ZERO, |w| w.frame.translation),
+                        table,
+                    }
+                });
                 Corner {
                     id: c.id,
-                    suspension: frame_of(&c.suspension_joint),
+                    suspension,
+                    kinematic,
+                    linkage_pose: Pose::identity(),
                     steer,
                     wheel,
                     steer_rad: 0.0,
@@ -497,7 +575,7 @@ impl VehicleWorld {
     /// the corner's output so far and what the anti-roll bar needs.
     fn suspension_forces(&mut self, ci: usize) -> (CornerOutput, ArbCorner) {
         let bodies = &mut self.world.bodies;
-        let c = &self.corners[ci];
+        let c = &mut self.corners[ci];
         let cfg = &self.config.corners[c.cfg_index];
         let (anchor, axis) = c.suspension.world(bodies);
         let (b1, b2) = (c.suspension.body1, c.suspension.body2);
@@ -509,37 +587,66 @@ impl VehicleWorld {
         let qd = (bodies[b2].velocity_at_point(p2) - bodies[b1].velocity_at_point(anchor))
             .dot(axis)
             + (p2 - anchor).dot(w1.cross(axis));
-        let mr = cfg.motion_ratio;
-        let x_d = c.damper_center_m + cfg.piston_offset_m - mr * q;
-        let v_d = -mr * qd;
+        // Wheel travel s (vertical, bump +), its rate, and what the spring and damper see:
+        // their lengths from design and their motion ratios (constant for a slider; from
+        // the linkage's table for a corner that follows its hardpoints).
+        let (s, sd, per_joint, spring_stroke, damper_stroke, mr_s, mr_d) = match &c.kinematic {
+            None => {
+                let mr = cfg.motion_ratio;
+                (q, qd, 1.0, mr * q, mr * q, mr, mr)
+            }
+            Some(k) => {
+                let s = q * k.travel_per_joint;
+                let row = k.table.at(s);
+                let r = k.to_carrier
+                    * DQuat::from_scaled_axis(v3(&row.rotation_rad))
+                    * k.to_carrier.inverse();
+                let shift = k.to_carrier * (v3(&row.wheel_center_offset_m) - k.axis_vehicle * q);
+                c.linkage_pose = Pose::from_parts(k.center_body + shift - r * k.center_body, r);
+                (
+                    s,
+                    qd * k.travel_per_joint,
+                    k.travel_per_joint,
+                    k.design_spring_m - row.spring_length_m,
+                    k.design_damper_m - row.damper_length_m,
+                    row.spring_motion_ratio,
+                    row.damper_motion_ratio,
+                )
+            }
+        };
+        let x_d = c.damper_center_m + cfg.piston_offset_m - damper_stroke;
+        let v_d = -mr_d * sd;
         let ds = match &c.thermal {
             Some((_, t)) => c.damper.evaluate_at_temperature(x_d, v_d, t.temperature_c),
             None => c.damper.evaluate(x_d, v_d),
         };
-        let spring = cfg.spring_preload_n + cfg.spring_rate_n_m * mr * q;
-        let stop = if q > cfg.bump_stop_clearance_m {
-            cfg.stop_rate_n_m * (q - cfg.bump_stop_clearance_m)
-        } else if q < -cfg.rebound_stop_clearance_m {
-            cfg.stop_rate_n_m * (q + cfg.rebound_stop_clearance_m)
+        let spring = cfg.spring_preload_n + cfg.spring_rate_n_m * spring_stroke;
+        let stop = if s > cfg.bump_stop_clearance_m {
+            cfg.stop_rate_n_m * (s - cfg.bump_stop_clearance_m)
+        } else if s < -cfg.rebound_stop_clearance_m {
+            cfg.stop_rate_n_m * (s + cfg.rebound_stop_clearance_m)
         } else {
             0.0
         };
-        let f_axis = mr * (ds.force_n - spring) - stop;
+        // The generalised force along the wheel travel (virtual work: a length L(s) with
+        // tension T does T·(−dL/ds) per unit travel), then along the joint.
+        let f_travel = mr_d * ds.force_n - mr_s * spring - stop;
+        let f_axis = f_travel * per_joint;
         bodies[b2].add_force_at_point(axis * f_axis, p2, true);
         bodies[b1].add_force_at_point(-axis * f_axis, p2, true);
         let co = CornerOutput {
-            suspension_travel_m: q,
-            suspension_velocity_m_s: qd,
+            suspension_travel_m: s,
+            suspension_velocity_m_s: sd,
             damper_position_m: x_d,
             damper_velocity_m_s: v_d,
             damper: ds,
             spring_force_n: spring,
             stop_force_n: stop,
-            suspension_force_n: f_axis,
+            suspension_force_n: f_travel,
             damper_power_w: (ds.force_n - ds.gas_force_n) * v_d,
             ..CornerOutput::default()
         };
-        (co, (q, axis, p2, b1, b2))
+        (co, (s, axis * per_joint, p2, b1, b2))
     }
 
     /// Stage 3a: the dampers' oil temperature: each step's dissipated power heats oil and
