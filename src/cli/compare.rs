@@ -1,6 +1,6 @@
 //! `vsasim compare`: one scenario, several dampers, run in parallel.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::Args;
@@ -13,8 +13,16 @@ use crate::sim::{Observer, RunSetup, Sample, Scenario, run};
 
 #[derive(Debug, Args)]
 pub struct CompareArgs {
-    /// Scenario file.
-    scenario: PathBuf,
+    /// Scenario file (or `--suite`).
+    #[arg(required_unless_present = "suite")]
+    scenario: Option<PathBuf>,
+    /// Compare over a suite of scenarios instead: `handling` (every handling manoeuvre,
+    /// one subdirectory each, and `suite.md`/`suite.json` over them).
+    #[arg(long, conflicts_with = "scenario", value_parser = ["handling"])]
+    suite: Option<String>,
+    /// Where the suite's scenario files are.
+    #[arg(long, default_value = "scenarios")]
+    scenarios_dir: PathBuf,
     /// Dampers to compare, comma-separated (vsa, passive_soft, passive_hard, linear:N, files).
     #[arg(
         long,
@@ -83,7 +91,228 @@ fn pct(a: f64, b: f64) -> String {
     }
 }
 
+/// The handling suite: scenario, and its key KPIs (JSON pointer, label).
+pub const HANDLING_SUITE: [(&str, &[(&str, &str)]); 9] = [
+    (
+        "steady_state_circle_iso4138",
+        &[
+            (
+                "/handling/roll_gradient_deg_per_m_s2",
+                "roll gradient [°/(m/s²)]",
+            ),
+            (
+                "/handling/understeer_gradient_deg_per_m_s2",
+                "understeer gradient [°/(m/s²)]",
+            ),
+        ],
+    ),
+    (
+        "step_steer_iso7401_80kph",
+        &[
+            (
+                "/handling/step_steer/yaw_rate_response_time_s",
+                "yaw-rate response time [s]",
+            ),
+            (
+                "/handling/step_steer/yaw_rate_overshoot_pct",
+                "yaw-rate overshoot [%]",
+            ),
+            ("/handling/roll_overshoot_pct", "roll overshoot [%]"),
+            ("/handling/peak_roll_rate_deg_s", "peak roll rate [°/s]"),
+        ],
+    ),
+    (
+        "step_steer_iso7401_80kph_6ms2",
+        &[
+            (
+                "/handling/step_steer/yaw_rate_response_time_s",
+                "yaw-rate response time [s]",
+            ),
+            (
+                "/handling/step_steer/yaw_rate_overshoot_pct",
+                "yaw-rate overshoot [%]",
+            ),
+            ("/handling/roll_overshoot_pct", "roll overshoot [%]"),
+            ("/handling/peak_roll_rate_deg_s", "peak roll rate [°/s]"),
+        ],
+    ),
+    (
+        "sine_with_dwell_fmvss126",
+        &[
+            (
+                "/handling/sine_with_dwell/yaw_rate_ratio_at_1_00_s_pct",
+                "yaw-rate ratio at 1.00 s [%]",
+            ),
+            (
+                "/handling/sine_with_dwell/yaw_rate_ratio_at_1_75_s_pct",
+                "yaw-rate ratio at 1.75 s [%]",
+            ),
+            (
+                "/handling/sine_with_dwell/lateral_displacement_at_1_07_s_m",
+                "lateral displacement at 1.07 s [m]",
+            ),
+        ],
+    ),
+    (
+        "fishhook_nhtsa",
+        &[
+            ("/handling/peak_roll_deg", "peak roll [°]"),
+            (
+                "/handling/min_loaded_side_tyre_load_n",
+                "min loaded-side tyre load [N]",
+            ),
+            (
+                "/handling/max_two_wheel_lift_m/right",
+                "two-wheel lift, right [m]",
+            ),
+        ],
+    ),
+    (
+        "urban_turn_90_r15_30kph",
+        &[
+            ("/handling/peak_roll_deg", "peak roll [°]"),
+            ("/handling/roll_overshoot_pct", "roll overshoot [%]"),
+            ("/handling/peak_roll_rate_deg_s", "peak roll rate [°/s]"),
+        ],
+    ),
+    (
+        "bumpy_bend_iso_c",
+        &[
+            (
+                "/handling/min_loaded_side_tyre_load_n",
+                "min loaded-side tyre load [N]",
+            ),
+            (
+                "/road_holding/rms_dynamic_tire_load_ratio",
+                "r.m.s. dyn. tyre load / static",
+            ),
+            ("/comfort/aw_z_m_s2", "seat a_w,z [m/s²]"),
+        ],
+    ),
+    (
+        "sharp_turn_80kph",
+        &[
+            ("/handling/peak_roll_deg", "peak roll [°]"),
+            ("/handling/roll_overshoot_pct", "roll overshoot [%]"),
+            (
+                "/handling/min_loaded_side_tyre_load_n",
+                "min loaded-side tyre load [N]",
+            ),
+        ],
+    ),
+    (
+        "lane_change_iso3888_2",
+        &[
+            ("/handling/peak_roll_rate_deg_s", "peak roll rate [°/s]"),
+            (
+                "/handling/peak_lateral_load_transfer_ratio",
+                "peak lateral load transfer",
+            ),
+            ("/handling/max_path_deviation_m", "max path deviation [m]"),
+        ],
+    ),
+];
+
 pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
+    match (&a.scenario, &a.suite) {
+        (Some(s), None) => compare_scenario(a, s, &a.out, &a.telemetry).map(|_| ()),
+        (None, Some(_)) => run_suite(a),
+        _ => anyhow::bail!("give a scenario file or --suite, not both"),
+    }
+}
+
+/// Where each outer (loaded) corner's piston is at the VSA run's peak |roll|, against its
+/// groove span: "fl in", "fr +23 mm" (beyond the span's compression end, negative:
+/// beyond the extension end).
+fn piston_at_peak_roll(r: &RunOut) -> String {
+    let Some((k, s)) = r.samples.iter().enumerate().max_by(|a, b| {
+        a.1.attitude_rad[0]
+            .abs()
+            .total_cmp(&b.1.attitude_rad[0].abs())
+    }) else {
+        return "–".into();
+    };
+    let _ = k;
+    let mut parts = Vec::new();
+    for (i, c) in r.corners.iter().enumerate() {
+        let Some((lo, hi)) = r.spans[i] else { continue };
+        let x = s.corners[i].damper_position_m;
+        parts.push(if x < lo {
+            format!("{c} {:+.0} mm", (x - lo) * 1e3)
+        } else if x > hi {
+            format!("{c} {:+.0} mm", (x - hi) * 1e3)
+        } else {
+            format!("{c} in")
+        });
+    }
+    if parts.is_empty() {
+        "no bypass".into()
+    } else {
+        format!("{:.1} s: {}", s.time_s, parts.join(", "))
+    }
+}
+
+fn run_suite(a: &CompareArgs) -> anyhow::Result<()> {
+    if a.telemetry.wants_recording() {
+        anyhow::bail!(
+            "--suite: recordings are per scenario; record one with `vsasim compare SCENARIO --rrd FILE`"
+        );
+    }
+    let names: Vec<&str> = HANDLING_SUITE.iter().map(|(n, _)| *n).collect();
+    let out = OutputDir::prepare(&a.out, &["suite.md", "suite.json"], &names)?;
+    let mut md = String::from(
+        "# Handling suite\n\nKey KPIs of each manoeuvre per damper; the last column: where the VSA's pistons are at the instant of peak roll, against the bypass groove span (`in`: inside the grooves, soft; `±N mm`: beyond the span's end by N mm, hard; negative is the compression side).\n\n",
+    );
+    let mut js = Map::new();
+    for (i, (name, kpis)) in HANDLING_SUITE.iter().enumerate() {
+        let path = a.scenarios_dir.join(format!("{name}.toml"));
+        eprintln!("[{}/{}] {name}", i + 1, HANDLING_SUITE.len());
+        let runs = compare_scenario(a, &path, &out.join(name), &a.telemetry)
+            .with_context(|| format!("suite scenario {}", path.display()))?;
+        md += &format!("## {name}\n\n| KPI |");
+        for r in &runs {
+            md += &format!(" {} |", r.name);
+        }
+        md += " VSA pistons at peak roll |\n|---|";
+        md += &"---:|".repeat(runs.len());
+        md += "---|\n";
+        let vsa = runs.iter().find(|r| r.name == "vsa").unwrap_or(&runs[0]);
+        let where_ = piston_at_peak_roll(vsa);
+        let mut sj = Map::new();
+        for (j, (p, label)) in kpis.iter().enumerate() {
+            md += &format!("| {label} |");
+            let mut kj = Map::new();
+            for r in &runs {
+                let v = r.metrics.pointer(p).and_then(Value::as_f64);
+                md += &match v {
+                    Some(v) => format!(" {v:.3} |"),
+                    None => " n/a |".into(),
+                };
+                kj.insert(r.name.clone(), json!(v));
+            }
+            md += &format!(" {} |\n", if j == 0 { where_.as_str() } else { "" });
+            sj.insert((*p).into(), Value::Object(kj));
+        }
+        sj.insert("vsa_pistons_at_peak_roll".into(), json!(where_));
+        md += "\n";
+        js.insert((*name).into(), Value::Object(sj));
+    }
+    crate::output::write_bytes(&out.join("suite.md"), &md)?;
+    crate::output::write_json(&out.join("suite.json"), &Value::Object(js))?;
+    print!("{md}");
+    println!(
+        "wrote suite.md, suite.json and one comparison per scenario to {}",
+        out.dir().display()
+    );
+    Ok(())
+}
+
+fn compare_scenario(
+    a: &CompareArgs,
+    scenario_path: &Path,
+    out_dir: &Path,
+    telemetry: &super::telemetry::TelemetryArgs,
+) -> anyhow::Result<Vec<RunOut>> {
     if a.dampers.is_empty() {
         anyhow::bail!("--dampers: name at least one damper");
     }
@@ -105,7 +334,7 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
             );
         }
     }
-    let mut scenario = Scenario::load(&a.scenario, &a.set)?;
+    let mut scenario = Scenario::load(scenario_path, &a.set)?;
     if let Some(case) = &a.load_case {
         scenario.load_case = Some(case.clone());
     }
@@ -138,9 +367,9 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
             );
         }
     }
-    let out = OutputDir::prepare(&a.out, &COMPARE_OUTPUTS, &COMPARE_OUTPUT_PREFIXES)?;
-    let every = a.telemetry.every(scenario.dt_s)?;
-    let recording = a.telemetry.wants_recording();
+    let out = OutputDir::prepare(out_dir, &COMPARE_OUTPUTS, &COMPARE_OUTPUT_PREFIXES)?;
+    let every = telemetry.every(scenario.dt_s)?;
+    let recording = telemetry.wants_recording();
     // One recording for all runs: each run's scene under runs/<damper>/, side by side.
     let mut layout = crate::telemetry::LayoutSpec::for_runs(
         &setups.iter().collect::<Vec<_>>(),
@@ -148,7 +377,7 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
     );
     let recorder = if recording {
         let r = crate::telemetry::Recorder::open(
-            &a.telemetry.target(),
+            &telemetry.target(),
             &format!("{}-compare", scenario.name),
         )?;
         let names: Vec<String> = setups.iter().map(|s| s.damper_name.clone()).collect();
@@ -446,5 +675,5 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
         "wrote comparison.json, comparison.md and plots to {}",
         out.dir().display()
     );
-    Ok(())
+    Ok(runs)
 }

@@ -12,6 +12,14 @@ pub enum SpeedProgram {
         /// Target speed, km/h.
         speed_kph: f64,
     },
+    /// Hold a speed, then release the throttle at `release_s` and coast (no drive, no
+    /// brake: FMVSS 126's "throttle off" at the start of the steer).
+    Coast {
+        /// Speed held until the release, km/h.
+        speed_kph: f64,
+        /// Throttle release, s.
+        release_s: f64,
+    },
     /// Ramp linearly from one speed to another.
     Ramp {
         /// Initial speed, km/h.
@@ -29,7 +37,7 @@ impl SpeedProgram {
     /// Target speed at `t_s`, m/s.
     pub fn target_m_s(&self, t_s: f64) -> f64 {
         match *self {
-            Self::Hold { speed_kph } => speed_kph / 3.6,
+            Self::Hold { speed_kph } | Self::Coast { speed_kph, .. } => speed_kph / 3.6,
             Self::Ramp {
                 from_kph,
                 to_kph,
@@ -50,11 +58,16 @@ impl SpeedProgram {
     /// The highest speed of the program, m/s.
     pub fn max_m_s(&self) -> f64 {
         match *self {
-            Self::Hold { speed_kph } => speed_kph / 3.6,
+            Self::Hold { speed_kph } | Self::Coast { speed_kph, .. } => speed_kph / 3.6,
             Self::Ramp {
                 from_kph, to_kph, ..
             } => from_kph.max(to_kph) / 3.6,
         }
+    }
+
+    /// Is the throttle released (no speed control) at `t_s`?
+    pub fn coasting(&self, t_s: f64) -> bool {
+        matches!(*self, Self::Coast { release_s, .. } if t_s >= release_s)
     }
 
     /// Initial speed, m/s.
@@ -205,8 +218,28 @@ impl Path {
     /// through clothoids (curvature ramps) of length 0.4·R, as roads are built, then a
     /// straight.
     pub fn corner_90(approach_m: f64, radius_m: f64) -> Self {
+        Self::bend(
+            "corner_90",
+            approach_m,
+            radius_m,
+            std::f64::consts::FRAC_PI_2,
+            150.0,
+        )
+    }
+
+    /// A straight of `approach_m`, a clothoid of 0.4·R into a left circle of `radius_m`,
+    /// then the circle for `arc_m` of arc length (the ISO 4138 constant-radius test, a
+    /// long bend).
+    pub fn circle(approach_m: f64, radius_m: f64, arc_m: f64) -> Self {
         let lt = 0.4 * radius_m;
-        let arc = radius_m * (std::f64::consts::FRAC_PI_2 - lt / radius_m);
+        Self::bend("circle", approach_m, radius_m, (arc_m + lt) / radius_m, 0.0)
+    }
+
+    /// A straight of `approach_m`, a left bend of `radius_m` turning `angle_rad` (entered
+    /// and left through clothoids of 0.4·R, included in the angle), `exit_m` of straight.
+    fn bend(name: &str, approach_m: f64, radius_m: f64, angle_rad: f64, exit_m: f64) -> Self {
+        let lt = 0.4 * radius_m;
+        let arc = radius_m * (angle_rad - lt / radius_m);
         let kappa = |s: f64| -> f64 {
             let s = s - approach_m;
             if s <= 0.0 {
@@ -222,7 +255,7 @@ impl Path {
             }
         };
         let ds = 0.05;
-        let total = approach_m + 2.0 * lt + arc + 150.0;
+        let total = approach_m + 2.0 * lt + arc + exit_m;
         let (mut x, mut y, mut th) = (-50.0, 0.0, 0.0);
         let mut pts = vec![(x, y)];
         let mut s = -50.0;
@@ -237,7 +270,7 @@ impl Path {
                 pts.push((x, y));
             }
         }
-        Self::new("corner_90", pts)
+        Self::new(name, pts)
     }
 
     /// Closest point: (index of segment start, lateral deviation to the left of the path, m).
@@ -316,6 +349,8 @@ pub enum SteeringProgram {
         /// Dwell at the second peak, s.
         dwell_s: f64,
     },
+    /// NHTSA fishhook with roll-rate feedback ([`Fishhook`]).
+    Fishhook(Fishhook),
     /// Closed-loop pure-pursuit follower of a path.
     Path {
         /// The path.
@@ -379,8 +414,76 @@ impl SteeringProgram {
                     0.0
                 }
             }
-            Self::Path { .. } => return None,
+            Self::Path { .. } | Self::Fishhook(_) => return None,
         })
+    }
+}
+
+/// The NHTSA fishhook (rollover resistance, 49 CFR 575 / NHTSA 2002 test procedure) with
+/// roll-rate feedback: steer at `rate` to `amplitude` (left), hold until the roll rate has
+/// fallen to `roll_rate_threshold` (the roll angle at its first peak), steer at `rate` to
+/// −`amplitude`, hold `hold_s`, return to zero at `rate`. The dwell is bounded by
+/// `max_dwell_s` (a vehicle that never settles still reverses).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fishhook {
+    /// Start, s.
+    pub start_s: f64,
+    /// Steering-wheel amplitude, rad.
+    pub amplitude_rad: f64,
+    /// Steering rate, rad/s.
+    pub rate_rad_s: f64,
+    /// Roll rate (magnitude) that ends the dwell, rad/s.
+    pub roll_rate_threshold_rad_s: f64,
+    /// Hold after the reversal, s.
+    pub hold_s: f64,
+    /// Longest dwell before the reversal, s.
+    pub max_dwell_s: f64,
+}
+
+/// Where a fishhook is.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FishhookState {
+    /// When the dwell ended and the reversal began, s (`None` before).
+    pub reversal_s: Option<f64>,
+    /// When the first ramp reached the amplitude, s.
+    dwell_start_s: Option<f64>,
+    /// Largest roll rate seen in the dwell (the feedback waits for it to pass), rad/s.
+    peak_roll_rate_rad_s: f64,
+}
+
+impl Fishhook {
+    /// Steering-wheel angle at `t_s` given the body's roll rate now, rad.
+    pub fn angle_rad(&self, state: &mut FishhookState, t_s: f64, roll_rate_rad_s: f64) -> f64 {
+        let a = self.amplitude_rad;
+        let ramp = a.abs() / self.rate_rad_s;
+        let t = t_s - self.start_s;
+        if t < 0.0 {
+            return 0.0;
+        }
+        let Some(tr) = state.reversal_s else {
+            if t < ramp {
+                return self.rate_rad_s * t * a.signum();
+            }
+            let t_dwell = *state.dwell_start_s.get_or_insert(t_s);
+            let p = roll_rate_rad_s.abs();
+            state.peak_roll_rate_rad_s = state.peak_roll_rate_rad_s.max(p);
+            let settled = state.peak_roll_rate_rad_s > self.roll_rate_threshold_rad_s
+                && p <= self.roll_rate_threshold_rad_s;
+            if settled || t_s - t_dwell >= self.max_dwell_s {
+                state.reversal_s = Some(t_s);
+            }
+            return a;
+        };
+        let u = t_s - tr;
+        let swing = 2.0 * ramp;
+        if u < swing {
+            a - self.rate_rad_s * u * a.signum()
+        } else if u < swing + self.hold_s {
+            -a
+        } else {
+            let v = u - swing - self.hold_s;
+            (-a.abs() + self.rate_rad_s * v).min(0.0) * a.signum()
+        }
     }
 }
 
@@ -413,4 +516,42 @@ pub fn pure_pursuit_rad(
     let (tx, ty) = path.point_ahead(i, ld);
     let eta = (ty - rear_axle_xy.1).atan2(tx - rear_axle_xy.0) - yaw_rad;
     (2.0 * wheelbase_m * eta.sin() / ld).atan()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The NHTSA sequence, step by step: ramp, dwell ended by the roll-rate feedback, swing
+    /// to the other side at the same rate, hold, return.
+    #[test]
+    fn fishhook_reverses_when_the_roll_rate_falls_back() {
+        let f = Fishhook {
+            start_s: 1.0,
+            amplitude_rad: 2.0,
+            rate_rad_s: 10.0,
+            roll_rate_threshold_rad_s: 0.026,
+            hold_s: 3.0,
+            max_dwell_s: 2.0,
+        };
+        let mut st = FishhookState::default();
+        assert!((f.angle_rad(&mut st, 0.5, 0.0) - 0.0).abs() < 1e-12);
+        assert!((f.angle_rad(&mut st, 1.1, 0.0) - 1.0).abs() < 1e-12);
+        // Dwell: the roll rate rises past the threshold, then falls back below it.
+        assert!((f.angle_rad(&mut st, 1.3, 0.2) - 2.0).abs() < 1e-12);
+        assert!((f.angle_rad(&mut st, 1.4, 0.1) - 2.0).abs() < 1e-12);
+        assert!(st.reversal_s.is_none());
+        assert!((f.angle_rad(&mut st, 1.5, 0.02) - 2.0).abs() < 1e-12);
+        assert_eq!(st.reversal_s, Some(1.5));
+        assert!((f.angle_rad(&mut st, 1.6, 0.0) - 1.0).abs() < 1e-12);
+        assert!((f.angle_rad(&mut st, 2.0, 0.0) + 2.0).abs() < 1e-12);
+        assert!((f.angle_rad(&mut st, 4.5, 0.0) + 2.0).abs() < 1e-12);
+        assert!((f.angle_rad(&mut st, 5.0, 0.0) + 1.0).abs() < 1e-12);
+        assert!((f.angle_rad(&mut st, 6.0, 0.0) - 0.0).abs() < 1e-12);
+        // Without a settling roll rate the dwell ends after max_dwell_s.
+        let mut st = FishhookState::default();
+        f.angle_rad(&mut st, 1.25, 0.5);
+        f.angle_rad(&mut st, 3.25, 0.5);
+        assert_eq!(st.reversal_s, Some(3.25));
+    }
 }

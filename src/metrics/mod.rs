@@ -1,8 +1,10 @@
 //! Comfort (ISO 2631-1), handling, road-holding and suspension metrics. Pure
 //! computation on sampled signals: no rapier types.
 
+pub mod filter;
 mod weighting;
 
+pub use filter::{HANDLING_CUTOFF_HZ, linear_fit, zero_phase_lowpass};
 pub use weighting::{Weighting, WeightingFilter};
 
 use serde::Serialize;

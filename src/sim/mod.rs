@@ -269,6 +269,7 @@ pub struct Run {
     pub world: VehicleWorld,
     program: SteeringProgram,
     follower: FollowerState,
+    fishhook: crate::driver::FishhookState,
     controller: SpeedController,
     travel_m: f64,
     prev_vel: DVec3,
@@ -320,9 +321,13 @@ impl Run {
         let pose = start_pose(v, &setup.road, 0.0);
         let mut world = VehicleWorld::new(v.clone(), setup.dampers.clone(), pose, s.dt_s);
         let n = world.corner_ids().len();
+        // Wheels free to roll while the car settles: a braked wheel's contact patch cannot
+        // move along the road, and with anti-dive/anti-squat geometry (the contact point moves
+        // fore-aft with travel) the tyre's longitudinal stiffness would hold the suspension
+        // away from its free equilibrium (a K&C rig's floating plates exist for this).
         let hold = vec![
             CornerInputs {
-                brake_torque_nm: 800.0,
+                brake_torque_nm: 0.0,
                 ..CornerInputs::default()
             };
             n
@@ -357,6 +362,7 @@ impl Run {
         Ok(Self {
             program: s.steering.resolve(v.width_m),
             follower: FollowerState::default(),
+            fishhook: crate::driver::FishhookState::default(),
             controller: {
                 // Feed-forward of the rolling resistance at the start speed.
                 let t = &v.corners[0].tire;
@@ -419,11 +425,19 @@ impl Run {
                 );
                 (delta * v.steering_ratio).clamp(-8.0, 8.0)
             }
+            SteeringProgram::Fishhook(f) => {
+                let roll_rate = (rot.inverse() * b.angvel()).x;
+                f.angle_rad(&mut self.fishhook, t, roll_rate)
+            }
             p => p.open_loop_rad(t).unwrap_or(0.0),
         };
         let mut inputs = vec![CornerInputs::default(); self.steered.len()];
         if !v.is_guided() {
-            let torque = self.controller.update(target, speed, dt);
+            let torque = if setup.scenario.speed.coasting(t) {
+                0.0
+            } else {
+                self.controller.update(target, speed, dt)
+            };
             let n_driven = v.driven.len().max(1) as f64;
             for (i, c) in v.corners.iter().enumerate() {
                 if torque > 0.0 && v.driven.contains(&c.id) {

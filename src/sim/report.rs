@@ -9,6 +9,7 @@ use crate::metrics::{
     ComfortAccumulator, ComfortMeasures, SignalStats, Weighting, mean, step_response,
     sustained_overshoot_pct,
 };
+use crate::vehicle::CornerId;
 
 fn cm(m: &ComfortMeasures) -> Value {
     json!({"aw_m_s2": m.aw, "vdv_m_s1_75": m.vdv, "mtvv_m_s2": m.mtvv, "crest_factor": m.crest_factor})
@@ -283,10 +284,34 @@ pub fn run_metrics(setup: &RunSetup, r: &RunResult) -> Value {
         SteeringSpec::Open(SteeringProgram::None)
     );
     let mut handling = Map::new();
+    // ISO 15037-1: handling signals low-pass filtered without phase shift before their
+    // peaks are taken (from the record, at its interval).
+    let rec_dt = if t.len() > 1 { t[1] - t[0] } else { dt };
+    let filtered = |f: &dyn Fn(&Sample) -> f64| {
+        let x: Vec<f64> = rec.iter().map(f).collect();
+        crate::metrics::zero_phase_lowpass(&x, rec_dt, crate::metrics::HANDLING_CUTOFF_HZ)
+    };
+    let ay_f = filtered(&|x| x.accel_body_m_s2[1]);
+    let yaw_rate_f = filtered(&|x| x.rates_body_rad_s[2] * deg);
+    let roll_rate_f = filtered(&|x| x.rates_body_rad_s[0] * deg);
+    let peak = |x: &[f64], unfiltered: f64| {
+        if x.is_empty() {
+            unfiltered
+        } else {
+            crate::metrics::peak_abs(x)
+        }
+    };
+    handling.insert(
+        "signal_filter".into(),
+        json!(format!(
+            "ISO 15037-1: lateral acceleration, yaw rate and roll rate low-pass filtered before peaks and gradients (2nd-order Butterworth, {} Hz, forward and backward: zero phase)",
+            crate::metrics::HANDLING_CUTOFF_HZ
+        )),
+    );
     handling.insert("peak_roll_deg".into(), json!(a.roll_deg.peak_abs()));
     handling.insert(
         "peak_roll_rate_deg_s".into(),
-        json!(a.roll_rate_deg_s.peak_abs()),
+        json!(peak(&roll_rate_f, a.roll_rate_deg_s.peak_abs())),
     );
     if steering_none {
         not_applicable(
@@ -310,10 +335,13 @@ pub fn run_metrics(setup: &RunSetup, r: &RunResult) -> Value {
         );
     }
     handling.insert("peak_pitch_deg".into(), json!(a.pitch_deg.peak_abs()));
-    handling.insert("peak_lateral_accel_m_s2".into(), json!(a.ay.peak_abs()));
+    handling.insert(
+        "peak_lateral_accel_m_s2".into(),
+        json!(peak(&ay_f, a.ay.peak_abs())),
+    );
     handling.insert(
         "peak_yaw_rate_deg_s".into(),
-        json!(a.yaw_rate_deg_s.peak_abs()),
+        json!(peak(&yaw_rate_f, a.yaw_rate_deg_s.peak_abs())),
     );
     handling.insert("peak_sideslip_deg".into(), json!(a.beta_deg.peak_abs()));
     handling.insert("peak_lateral_load_transfer_ratio".into(), json!(a.ltr_max));
@@ -430,6 +458,35 @@ pub fn run_metrics(setup: &RunSetup, r: &RunResult) -> Value {
             handling.insert("step_steer".into(), Value::Object(st));
         }
     }
+    handling_transients(setup, rec, &ay_f, &yaw_rate_f, &mut handling);
+    if let SteeringSpec::Path { path, .. } = &setup.scenario.steering
+        && path == "circle"
+    {
+        let (xf, xr) = super::axle_positions(&setup.vehicle);
+        let wheelbase = xf - xr;
+        let ratio = setup.vehicle.steering_ratio;
+        match steady_state_circle(rec, &ay_f, &yaw_rate_f, wheelbase, ratio) {
+            Ok(m) => {
+                handling.insert(
+                    "roll_gradient_deg_per_m_s2".into(),
+                    json!(m["roll_gradient_deg_per_m_s2"]),
+                );
+                handling.insert(
+                    "understeer_gradient_deg_per_m_s2".into(),
+                    json!(m["understeer_gradient_deg_per_m_s2"]),
+                );
+                handling.insert("steady_state_circle".into(), Value::Object(m));
+            }
+            Err(why) => {
+                for k in [
+                    "roll_gradient_deg_per_m_s2",
+                    "understeer_gradient_deg_per_m_s2",
+                ] {
+                    not_applicable(&mut handling, k, why.clone());
+                }
+            }
+        }
+    }
     // Road holding, suspension, damper, per corner.
     let (mut rh, mut su, mut da) = (Map::new(), Map::new(), Map::new());
     let (mut ratios, mut min_load, mut lift_time) = (Vec::new(), f64::INFINITY, 0.0f64);
@@ -523,4 +580,238 @@ pub fn run_metrics(setup: &RunSetup, r: &RunResult) -> Value {
         "suspension": {"corners": Value::Object(su)},
         "damper": {"total_energy_dissipated_j": total_energy, "corners": Value::Object(da)},
     })
+}
+
+/// Lateral-acceleration range of the ISO 4138 gradients, m/s²: the linear range of a
+/// passenger car (the gradients are slopes at small lateral acceleration).
+const CIRCLE_FIT_RANGE_M_S2: (f64, f64) = (1.0, 4.0);
+
+/// ISO 4138 steady-state circular driving, constant radius, slowly rising speed: the roll
+/// gradient dφ/da_y and the understeer gradient d(δ − L·r/v)/da_y (δ the road-wheel angle,
+/// steering-wheel angle over the steering ratio; L·r/v the Ackermann angle of the driven
+/// curvature), both fitted by least squares over the samples whose filtered |a_y| lies in
+/// [`CIRCLE_FIT_RANGE_M_S2`]; and the sideslip gradient.
+fn steady_state_circle(
+    rec: &[Sample],
+    ay_f: &[f64],
+    yaw_rate_f_deg_s: &[f64],
+    wheelbase_m: f64,
+    steering_ratio: f64,
+) -> Result<Map<String, Value>, String> {
+    let deg = 180.0 / std::f64::consts::PI;
+    let (lo, hi) = CIRCLE_FIT_RANGE_M_S2;
+    let (mut ay, mut roll, mut us, mut beta) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (i, x) in rec.iter().enumerate() {
+        let a = ay_f[i].abs();
+        let v = x.velocity_body_m_s[0];
+        if !(lo..=hi).contains(&a) || v < 1.0 {
+            continue;
+        }
+        let sign = ay_f[i].signum();
+        let r = yaw_rate_f_deg_s[i] / deg;
+        let delta = x.steering_wheel_rad / steering_ratio;
+        ay.push(a);
+        roll.push(x.attitude_rad[0] * deg * sign);
+        us.push((delta - wheelbase_m * r / v) * deg * sign);
+        beta.push(x.velocity_body_m_s[1].atan2(v) * deg * sign);
+    }
+    let covered = ay
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |m, &v| (m.0.min(v), m.1.max(v)));
+    if ay.len() < 50 || covered.1 - covered.0 < 0.5 * (hi - lo) {
+        return Err(format!(
+            "the run's filtered lateral acceleration covers {:.2} to {:.2} m/s² in {} samples: the fit needs most of {lo} to {hi} m/s² (raise the speed ramp's end or lengthen the run)",
+            covered.0,
+            covered.1,
+            ay.len()
+        ));
+    }
+    let fit = |y: &[f64]| crate::metrics::linear_fit(&ay, y).map_or(f64::NAN, |(b, _)| b);
+    let mut m = Map::new();
+    m.insert("roll_gradient_deg_per_m_s2".into(), json!(fit(&roll).abs()));
+    m.insert("understeer_gradient_deg_per_m_s2".into(), json!(fit(&us)));
+    m.insert("sideslip_gradient_deg_per_m_s2".into(), json!(fit(&beta)));
+    m.insert(
+        "fit_lateral_accel_m_s2".into(),
+        json!([covered.0, covered.1]),
+    );
+    m.insert("fit_samples".into(), json!(ay.len()));
+    m.insert(
+        "method".into(),
+        json!("ISO 4138 constant radius, slowly rising speed; least-squares slopes against the filtered lateral acceleration; understeer = road-wheel angle (steering-wheel angle / steering ratio) less the Ackermann angle L r / v, positive understeer"),
+    );
+    Ok(m)
+}
+
+/// Lateral acceleration above which a side counts as the loaded (outer) one, m/s².
+const LOADED_SIDE_MIN_AY_M_S2: f64 = 1.0;
+
+/// NHTSA's wheel-lift criterion: both wheels of a side 2 in (50.8 mm) off the ground.
+const WHEEL_LIFT_CRITERION_M: f64 = 0.0508;
+
+/// Measures every manoeuvre reports from the record (r.m.s. lateral load transfer, the
+/// loaded side's minimum tyre load, wheel lift heights), and those its standard names:
+/// FMVSS 126's yaw-rate ratios and lateral displacement for a sine with dwell, the
+/// fishhook's reversal time and two-wheel lift.
+fn handling_transients(
+    setup: &RunSetup,
+    rec: &[Sample],
+    ay_f: &[f64],
+    yaw_rate_f: &[f64],
+    handling: &mut Map<String, Value>,
+) {
+    let ids: Vec<_> = setup.vehicle.corners.iter().map(|c| c.id).collect();
+    let left = |i: usize| matches!(ids[i], CornerId::Fl | CornerId::Rl);
+    if ids.len() == 4 && !rec.is_empty() {
+        let (mut ltr2, mut min_loaded) = (0.0, f64::INFINITY);
+        let mut lift = [0.0f64; 4];
+        let mut side_lift = [0.0f64; 2];
+        for (k, x) in rec.iter().enumerate() {
+            let fz = |i: usize| x.corners[i].tire.fz_n;
+            let (l, r): (f64, f64) = (0..4).fold((0.0, 0.0), |(l, r), i| {
+                if left(i) {
+                    (l + fz(i), r)
+                } else {
+                    (l, r + fz(i))
+                }
+            });
+            let ltr = if l + r > 0.0 { (r - l) / (l + r) } else { 0.0 };
+            ltr2 += ltr * ltr;
+            if ay_f[k].abs() > LOADED_SIDE_MIN_AY_M_S2 {
+                // Left turn (a_y > 0): the right side is the outer, loaded one.
+                for i in (0..4).filter(|&i| left(i) == (ay_f[k] < 0.0)) {
+                    min_loaded = min_loaded.min(fz(i));
+                }
+            }
+            let mut h = [0.0f64; 4];
+            for (i, c) in x.corners.iter().enumerate() {
+                let r0 = setup.vehicle.corners[i].tire.unloaded_radius_m;
+                h[i] = (c.wheel_center_m[2] - c.road_height_m - r0).max(0.0);
+                lift[i] = lift[i].max(h[i]);
+            }
+            for (side, is_left) in [(0, true), (1, false)] {
+                let both = (0..4)
+                    .filter(|&i| left(i) == is_left)
+                    .map(|i| h[i])
+                    .fold(f64::INFINITY, f64::min);
+                side_lift[side] = side_lift[side].max(both);
+            }
+        }
+        handling.insert(
+            "rms_lateral_load_transfer_ratio".into(),
+            json!((ltr2 / rec.len() as f64).sqrt()),
+        );
+        if min_loaded.is_finite() {
+            handling.insert("min_loaded_side_tyre_load_n".into(), json!(min_loaded));
+        } else {
+            not_applicable(
+                handling,
+                "min_loaded_side_tyre_load_n",
+                format!("|a_y| never exceeds {LOADED_SIDE_MIN_AY_M_S2} m/s²: no loaded side"),
+            );
+        }
+        let mut wl = Map::new();
+        for (i, id) in ids.iter().enumerate() {
+            wl.insert(id.as_str().into(), json!(lift[i]));
+        }
+        handling.insert("max_wheel_lift_m".into(), Value::Object(wl));
+        handling.insert(
+            "max_two_wheel_lift_m".into(),
+            json!({"left": side_lift[0], "right": side_lift[1]}),
+        );
+        handling.insert(
+            "two_wheel_lift_over_50_8mm".into(),
+            json!(side_lift.iter().any(|&v| v >= WHEEL_LIFT_CRITERION_M)),
+        );
+    }
+    let t: Vec<f64> = rec.iter().map(|x| x.time_s).collect();
+    let at = |time: f64, y: &[f64]| -> Option<f64> {
+        let j = t.partition_point(|&v| v < time);
+        (j > 0 && j < t.len()).then(|| {
+            let f = (time - t[j - 1]) / (t[j] - t[j - 1]);
+            y[j - 1] + (y[j] - y[j - 1]) * f
+        })
+    };
+    match &setup.scenario.steering {
+        SteeringSpec::Open(SteeringProgram::SineWithDwell {
+            start_s,
+            amplitude_rad,
+            frequency_hz,
+            dwell_s,
+        }) => {
+            // FMVSS 126 S5.9: yaw-rate ratios at 1.0 s and 1.75 s after the completion of
+            // steer against the peak yaw rate of the second (countersteer) lobe; lateral
+            // displacement of the CoM 1.07 s after the beginning of steer.
+            let t_cos = start_s + 1.0 / frequency_hz + dwell_s;
+            let sign = -amplitude_rad.signum();
+            let peak = t
+                .iter()
+                .zip(yaw_rate_f)
+                .filter(|(ti, _)| **ti >= start_s + 0.5 / frequency_hz && **ti <= t_cos + 1.0)
+                .map(|(_, r)| r * sign)
+                .fold(0.0f64, f64::max);
+            let mut m = Map::new();
+            m.insert("completion_of_steer_s".into(), json!(t_cos));
+            m.insert("peak_yaw_rate_deg_s".into(), json!(peak));
+            for (key, dt) in [
+                ("yaw_rate_ratio_at_1_00_s_pct", 1.0),
+                ("yaw_rate_ratio_at_1_75_s_pct", 1.75),
+            ] {
+                match at(t_cos + dt, yaw_rate_f) {
+                    Some(r) if peak > 0.0 => {
+                        m.insert(key.into(), json!(100.0 * r * sign / peak));
+                    }
+                    _ => not_applicable(
+                        &mut m,
+                        key,
+                        "the run ends before that instant, or the countersteer gave no yaw rate",
+                    ),
+                }
+            }
+            let y0: Vec<f64> = rec.iter().map(|x| x.position_m[1]).collect();
+            match (at(*start_s, &y0), at(start_s + 1.07, &y0)) {
+                (Some(a), Some(b)) => {
+                    m.insert(
+                        "lateral_displacement_at_1_07_s_m".into(),
+                        json!((b - a) * amplitude_rad.signum()),
+                    );
+                }
+                _ => not_applicable(
+                    &mut m,
+                    "lateral_displacement_at_1_07_s_m",
+                    "the run ends before 1.07 s after the beginning of steer",
+                ),
+            }
+            m.insert(
+                "criteria".into(),
+                json!("FMVSS 126: ratio at 1.00 s <= 35 %, at 1.75 s <= 20 %, lateral displacement >= 1.83 m (GVWR <= 3500 kg)"),
+            );
+            handling.insert("sine_with_dwell".into(), Value::Object(m));
+        }
+        SteeringSpec::Open(SteeringProgram::Fishhook(f)) => {
+            // The reversal instant: where the steering wheel leaves the amplitude.
+            let rev = rec
+                .iter()
+                .skip_while(|x| (x.steering_wheel_rad - f.amplitude_rad).abs() > 1e-9)
+                .find(|x| (x.steering_wheel_rad - f.amplitude_rad).abs() > 1e-9)
+                .map(|x| x.time_s);
+            let mut m = Map::new();
+            match rev {
+                Some(tr) => {
+                    m.insert("reversal_s".into(), json!(tr));
+                    m.insert(
+                        "dwell_s".into(),
+                        json!(tr - f.start_s - f.amplitude_rad.abs() / f.rate_rad_s),
+                    );
+                }
+                None => not_applicable(&mut m, "reversal_s", "the run ends before the reversal"),
+            }
+            m.insert(
+                "criteria".into(),
+                json!("NHTSA fishhook: two-wheel lift when both wheels of a side are at least 50.8 mm (2 in) off the ground (handling.two_wheel_lift_over_50_8mm)"),
+            );
+            handling.insert("fishhook".into(), Value::Object(m));
+        }
+        _ => {}
+    }
 }

@@ -69,6 +69,21 @@ fn default_csv_rate() -> f64 {
     200.0
 }
 
+/// NHTSA fishhook: the dwell ends when the roll rate falls to 1.5 °/s.
+fn default_roll_rate_threshold() -> f64 {
+    1.5
+}
+
+/// NHTSA fishhook: the countersteer is held 3 s.
+fn default_fishhook_hold() -> f64 {
+    3.0
+}
+
+/// A dwell longer than this means the roll never settled: reverse anyway.
+fn default_fishhook_dwell() -> f64 {
+    1.0
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 enum RawSteering {
@@ -99,6 +114,17 @@ enum RawSteering {
         amplitude_deg: f64,
         frequency_hz: f64,
         dwell_s: f64,
+    },
+    Fishhook {
+        start_s: f64,
+        amplitude_deg: f64,
+        rate_deg_s: f64,
+        #[serde(default = "default_roll_rate_threshold")]
+        roll_rate_threshold_deg_s: f64,
+        #[serde(default = "default_fishhook_hold")]
+        hold_s: f64,
+        #[serde(default = "default_fishhook_dwell")]
+        max_dwell_s: f64,
     },
     Path {
         path: String,
@@ -170,13 +196,13 @@ pub enum SteeringSpec {
     Open(SteeringProgram),
     /// A path follower on a named path.
     Path {
-        /// `iso3888_1`, `iso3888_2` or `corner_90`.
+        /// `iso3888_1`, `iso3888_2`, `corner_90` or `circle`.
         path: String,
         /// Preview, s.
         preview_s: f64,
         /// Minimum look-ahead, m.
         min_lookahead_m: f64,
-        /// Corner radius for `corner_90`, m.
+        /// Corner radius for `corner_90` and `circle`, m.
         corner_radius_m: f64,
         /// Straight before the corner, m.
         approach_m: f64,
@@ -191,7 +217,8 @@ impl SteeringSpec {
                 SteeringProgram::Step { start_s, .. }
                 | SteeringProgram::Ramp { start_s, .. }
                 | SteeringProgram::Sine { start_s, .. }
-                | SteeringProgram::SineWithDwell { start_s, .. },
+                | SteeringProgram::SineWithDwell { start_s, .. }
+                | SteeringProgram::Fishhook(crate::driver::Fishhook { start_s, .. }),
             ) => Some(*start_s),
             _ => None,
         }
@@ -211,6 +238,8 @@ impl SteeringSpec {
                 path: match path.as_str() {
                     "iso3888_1" => DrivePath::iso3888_1(),
                     "iso3888_2" => DrivePath::iso3888_2(width_m),
+                    // 5 km of circle: longer than any run's reach at its top speed.
+                    "circle" => DrivePath::circle(*approach_m, *corner_radius_m, 5000.0),
                     _ => DrivePath::corner_90(*approach_m, *corner_radius_m),
                 },
                 preview_s: *preview_s,
@@ -348,6 +377,19 @@ impl Scenario {
             SpeedProgram::Hold { speed_kph } => {
                 kph("speed.speed_kph", speed_kph)?;
             }
+            SpeedProgram::Coast {
+                speed_kph,
+                release_s,
+            } => {
+                kph("speed.speed_kph", speed_kph)?;
+                range(
+                    "speed.release_s",
+                    release_s,
+                    0.0,
+                    duration,
+                    "the throttle is released within the run",
+                )?;
+            }
             SpeedProgram::Ramp {
                 from_kph,
                 to_kph,
@@ -473,6 +515,33 @@ impl Scenario {
                     "a dwell of 0 to 10 s",
                 )?,
             }),
+            RawSteering::Fishhook {
+                start_s,
+                amplitude_deg,
+                rate_deg_s,
+                roll_rate_threshold_deg_s,
+                hold_s,
+                max_dwell_s,
+            } => SteeringSpec::Open(SteeringProgram::Fishhook(crate::driver::Fishhook {
+                start_s: start(start_s)?,
+                amplitude_rad: angle("steering.amplitude_deg", amplitude_deg)? * d,
+                rate_rad_s: rate("steering.rate_deg_s", rate_deg_s)? * d,
+                roll_rate_threshold_rad_s: range(
+                    "steering.roll_rate_threshold_deg_s",
+                    roll_rate_threshold_deg_s,
+                    0.01,
+                    20.0,
+                    "a roll rate of 0.01 to 20 °/s (NHTSA: 1.5)",
+                )? * d,
+                hold_s: range("steering.hold_s", hold_s, 0.0, 30.0, "a hold of 0 to 30 s")?,
+                max_dwell_s: range(
+                    "steering.max_dwell_s",
+                    max_dwell_s,
+                    0.05,
+                    10.0,
+                    "a dwell limit of 0.05 to 10 s",
+                )?,
+            })),
             RawSteering::Path {
                 path: p,
                 preview_s,
@@ -480,21 +549,25 @@ impl Scenario {
                 corner_radius_m,
                 approach_m,
             } => {
-                if !["iso3888_1", "iso3888_2", "corner_90"].contains(&p.as_str()) {
+                if !["iso3888_1", "iso3888_2", "corner_90", "circle"].contains(&p.as_str()) {
                     return Err(ScenarioError::Invalid {
                         path: path.to_path_buf(),
                         key: "steering.path".into(),
                         value: format!("\"{p}\""),
-                        reason: "expected iso3888_1, iso3888_2 or corner_90".into(),
+                        reason: "expected iso3888_1, iso3888_2, corner_90 or circle".into(),
                     });
                 }
-                if p != "corner_90" {
+                if p != "corner_90" && p != "circle" {
                     for (k, v) in [
                         ("steering.corner_radius_m", corner_radius_m),
                         ("steering.approach_m", approach_m),
                     ] {
                         if let Some(v) = v {
-                            return Err(bad(k, v, "applies only to path = \"corner_90\""));
+                            return Err(bad(
+                                k,
+                                v,
+                                "applies only to path = \"corner_90\" or \"circle\"",
+                            ));
                         }
                     }
                 }

@@ -1,0 +1,117 @@
+//! Zero-phase low-pass filtering of handling signals before their peaks and gradients are
+//! taken, as ISO 15037-1 asks (a stated cut-off, no phase shift between signals in
+//! post-processing): a 2nd-order Butterworth section (bilinear transform, pre-warped)
+//! run forward and then backward, which squares its magnitude response and cancels its
+//! phase. Written by hand: a dozen lines, no crate needed.
+
+/// Cut-off used for handling signals, Hz (vsasim's choice: well above the 0–5 Hz of the
+/// manoeuvres' content, well below wheel hop).
+pub const HANDLING_CUTOFF_HZ: f64 = 10.0;
+
+/// `x` sampled every `dt_s`, low-pass filtered at `cutoff_hz` forward and backward. The
+/// magnitude response is |H(f)|² of the Butterworth section: 1/2 at the cut-off, the
+/// phase zero at every frequency. Each pass starts from the steady state of its first
+/// sample (no start-up transient on a signal that starts away from zero). Cut-offs at or
+/// above the Nyquist frequency return `x` unchanged.
+pub fn zero_phase_lowpass(x: &[f64], dt_s: f64, cutoff_hz: f64) -> Vec<f64> {
+    if x.len() < 3 || dt_s.is_nan() || dt_s <= 0.0 || cutoff_hz >= 0.5 / dt_s {
+        return x.to_vec();
+    }
+    let k = (std::f64::consts::PI * cutoff_hz * dt_s).tan();
+    let q = std::f64::consts::FRAC_1_SQRT_2;
+    let norm = 1.0 / (1.0 + k / q + k * k);
+    let b0 = k * k * norm;
+    let (b1, b2) = (2.0 * b0, b0);
+    let a1 = 2.0 * (k * k - 1.0) * norm;
+    let a2 = (1.0 - k / q + k * k) * norm;
+    let pass = |input: &mut dyn Iterator<Item = f64>, first: f64| -> Vec<f64> {
+        // Direct form II transposed, its state set for a constant input `first`.
+        let mut z1 = first * (1.0 - b0);
+        let mut z2 = first * (b2 - a2);
+        input
+            .map(|v| {
+                let y = b0 * v + z1;
+                z1 = b1 * v - a1 * y + z2;
+                z2 = b2 * v - a2 * y;
+                y
+            })
+            .collect()
+    };
+    let fwd = pass(&mut x.iter().copied(), x[0]);
+    let last = *fwd.last().expect("non-empty");
+    let mut back = pass(&mut fwd.iter().rev().copied(), last);
+    back.reverse();
+    back
+}
+
+/// Least-squares straight line `y = a + b x`: (b, a), or `None` with fewer than two
+/// distinct x.
+pub fn linear_fit(x: &[f64], y: &[f64]) -> Option<(f64, f64)> {
+    let n = x.len().min(y.len());
+    if n < 2 {
+        return None;
+    }
+    let mx = x[..n].iter().sum::<f64>() / n as f64;
+    let my = y[..n].iter().sum::<f64>() / n as f64;
+    let (mut sxx, mut sxy) = (0.0, 0.0);
+    for i in 0..n {
+        sxx += (x[i] - mx).powi(2);
+        sxy += (x[i] - mx) * (y[i] - my);
+    }
+    (sxx > 0.0).then(|| {
+        let b = sxy / sxx;
+        (b, my - b * mx)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sine(f: f64, dt: f64, n: usize) -> Vec<f64> {
+        (0..n)
+            .map(|i| (2.0 * std::f64::consts::PI * f * i as f64 * dt).sin())
+            .collect()
+    }
+
+    /// Against the analytic response of a forward–backward Butterworth section: gain
+    /// |H|² = 1/(1 + (f/fc)⁴) (with the bilinear transform's pre-warping exact at fc),
+    /// zero phase (the filtered sine crosses zero where the input does).
+    #[test]
+    fn has_the_squared_butterworth_gain_and_no_phase() {
+        let dt = 1e-3;
+        for (f, want) in [(1.0, 1.0 / (1.0 + 1e-4)), (10.0, 0.5), (20.0, 1.0 / 17.0)] {
+            let x = sine(f, dt, 20_000);
+            let y = zero_phase_lowpass(&x, dt, 10.0);
+            // Amplitude in the middle, away from the ends.
+            let mid = &y[5_000..15_000];
+            let amp = mid.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            // The bilinear transform compresses frequencies above fc a little (tan):
+            // 2 % of the gain at 2 fc, exact at fc.
+            assert!(
+                (amp / want - 1.0).abs() < 0.03,
+                "f {f}: gain {amp} vs {want}"
+            );
+            // Zero phase: correlation with the input is ±amplitude at zero lag.
+            let xm = &x[5_000..15_000];
+            let c: f64 = xm.iter().zip(mid).map(|(a, b)| a * b).sum::<f64>()
+                / xm.iter().map(|a| a * a).sum::<f64>();
+            assert!(
+                (c / amp - 1.0).abs() < 0.01,
+                "f {f}: in-phase part {c} of {amp}"
+            );
+        }
+        // A constant passes unchanged, without a start-up transient.
+        let y = zero_phase_lowpass(&[3.0; 500], dt, 10.0);
+        assert!(y.iter().all(|v| (v - 3.0).abs() < 1e-12));
+    }
+
+    #[test]
+    fn fits_a_line() {
+        let x: Vec<f64> = (0..50).map(|i| i as f64 * 0.1).collect();
+        let y: Vec<f64> = x.iter().map(|v| 0.4 * v - 1.5).collect();
+        let (b, a) = linear_fit(&x, &y).unwrap();
+        assert!((b - 0.4).abs() < 1e-12 && (a + 1.5).abs() < 1e-12);
+        assert!(linear_fit(&[1.0, 1.0], &[0.0, 2.0]).is_none());
+    }
+}
