@@ -255,19 +255,17 @@ fn bad_vehicle_files_name_the_file_element_and_value() {
     }
 }
 
-/// Reference: the lever rule and the wheel rate. A symmetric payload Δm at distance a
-/// behind the front axle loads each front wheel by Δm·g·(L − a)/(2L) and each rear one by
-/// Δm·g·a/(2L); the wheel sinks by that over its wheel rate (the tyre's deflection does
-/// not move the piston), and the piston by the motion ratio times that. Anti-roll bars
-/// do not act in a symmetric case.
-///
-/// Open (issue 8): since the sedan follows its hardpoints it settles 16–18 % less far
-/// under payload than this rule says (two adults: front 12.1 mm of wheel travel against
-/// 14.4, rear 21.4 against 26.1; converged, wheels free to roll). The cause is not yet
-/// found; the test stays, ignored, until it is.
+/// Reference: the lever rule and virtual work on the linkage. A symmetric payload Δm at
+/// distance a behind the front axle loads each front wheel by Δm·g·(L − a)/(2L) and each
+/// rear one by Δm·g·a/(2L). The wheel sinks to the travel s where the suspension's
+/// generalised force Q(s) = MR_s(s)·(P + k·(L_s0 − L_s(s))) − MR_d(s)·F_d(s) (spring
+/// preload P; F_d the damper's static force at zero speed, tension positive: its gas
+/// spring squeezed by the rod) has grown by that load, solved here on the linkage's
+/// own table (the preload turning with the motion ratio stiffens the front by 13 % over
+/// k·MR²); the piston moves by the damper length's change. Anti-roll bars do not act in a
+/// symmetric case; the tyre's deflection does not move the piston.
 #[test]
-#[ignore = "kinematic sedan settles 16-18 % stiffer than the lever rule under payload: open in issue 8"]
-fn load_cases_move_the_pistons_as_the_lever_rule_says() {
+fn load_cases_move_the_pistons_as_virtual_work_on_the_linkage_says() {
     let out = ok(&["vehicle", "info", "vehicles/compact_sedan", "--json"]);
     let s: serde_json::Value = serde_json::from_str(&out).unwrap();
     let cfg =
@@ -287,13 +285,22 @@ fn load_cases_move_the_pistons_as_the_lever_rule_says() {
     let l = s["wheelbase_m"].as_f64().unwrap();
     // The chassis frame's origin is the sprung CoM (1.371 m behind the front axle).
     let cg_x = s["cg_behind_front_axle_m"].as_f64().unwrap();
-    assert!(cfg.corners[0].id.is_front());
+    let dampers = vsasim::sim::build_dampers(&cfg, None, true).unwrap();
     for (id, front) in [("fl", true), ("rl", false)] {
-        let c = &s["corners"][id];
-        let (rate, mr) = (
-            c["wheel_rate_n_m"].as_f64().unwrap(),
-            c["motion_ratio"].as_f64().unwrap(),
-        );
+        let ci = cfg
+            .corners
+            .iter()
+            .position(|c| c.id.as_str() == id)
+            .unwrap();
+        let c = &cfg.corners[ci];
+        let damper = &dampers[ci];
+        let centre = damper
+            .bypass_span_m()
+            .map_or(0.0, |(lo, hi)| 0.5 * (lo + hi));
+        let t = c
+            .travel_table
+            .as_ref()
+            .expect("the sedan follows its hardpoints");
         let mut load = 0.0;
         for it in &case.items {
             // Behind the front axle: the sprung CoM's distance less the item's x (forward +).
@@ -301,13 +308,41 @@ fn load_cases_move_the_pistons_as_the_lever_rule_says() {
             let share = if front { (l - a) / l } else { a / l };
             load += it.mass_kg * 9.81 * share / 2.0;
         }
-        let expected_mm = -mr * load / rate * 1e3;
+        let d = t.at(0.0);
+        let q = |s: f64| {
+            let r = t.at(s);
+            r.spring_motion_ratio
+                * (c.spring_preload_n + c.spring_rate_n_m * (d.spring_length_m - r.spring_length_m))
+                - r.damper_motion_ratio
+                    * damper
+                        .evaluate(
+                            centre + c.piston_offset_m + r.damper_length_m - d.damper_length_m,
+                            0.0,
+                        )
+                        .force_n
+        };
+        // Bisection for Q(s) − Q(0) = load on [0, 60 mm].
+        let (mut lo, mut hi) = (0.0, 0.06);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if q(mid) - q(0.0) < load {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        let expected_mm = (t.at(lo).damper_length_m - d.damper_length_m) * 1e3;
         let got = lc["piston_offset_from_groove_center_mm"][id]
             .as_f64()
             .unwrap();
-        println!("{id}: piston {got:.2} mm, lever rule {expected_mm:.2} mm");
+        println!(
+            "{id}: piston {got:.2} mm, virtual work {expected_mm:.2} mm (travel {:.2} mm)",
+            lo * 1e3
+        );
         assert!(
-            (got / expected_mm - 1.0).abs() < 0.05,
+            // Measured 1.0 % (front) and 2.0 % (rear): the reference leaves out that the
+            // carrier moves on a straight joint, not the linkage's curved path.
+            (got / expected_mm - 1.0).abs() < 0.03,
             "{id}: {got} vs {expected_mm}"
         );
     }

@@ -110,10 +110,22 @@ pub fn run_cmd(a: &KcArgs) -> anyhow::Result<()> {
         } else {
             rear_x = d_l.wheel_center_m.x;
         }
+        let mut wheel_rates: Vec<(CornerId, f64)> = Vec::new();
         // Per corner: curves against travel, parallel (both sides together).
         for (id, sw, d) in [(ids[0], &sweep_l, d_l), (ids[1], &sweep_r, d_r)] {
             let k_spring = corner(id).map_or(0.0, |c| c.spring_rate_n_m);
-            let rows = sw.iter().map(|s| {
+            let preload = corner(id).map_or(0.0, |c| c.spring_preload_n);
+            // Installed wheel rate at each travel: the spring's force there (preload at
+            // design plus k × compression) turning with the motion ratio's slope.
+            let rate_at = |i: usize| {
+                let (a, b) = (i.saturating_sub(1), (i + 1).min(sw.len() - 1));
+                let dmr = (sw[b].spring_motion_ratio - sw[a].spring_motion_ratio)
+                    / (sw[b].travel_m - sw[a].travel_m);
+                let force = preload + k_spring * (d.spring_length_m - sw[i].spring_length_m);
+                crate::kinematics::wheel_rate_n_m(k_spring, force, sw[i].spring_motion_ratio, dmr)
+            };
+            wheel_rates.push((id, rate_at(mid)));
+            let rows = sw.iter().enumerate().map(|(i, s)| {
                 vec![
                     s.travel_m * 1e3,
                     s.wheel_center_m.x,
@@ -124,7 +136,7 @@ pub fn run_cmd(a: &KcArgs) -> anyhow::Result<()> {
                     2.0 * (s.contact_m.y.abs() - d.contact_m.y.abs()) * 1e3,
                     s.spring_motion_ratio,
                     s.damper_motion_ratio,
-                    k_spring * s.spring_motion_ratio.powi(2),
+                    rate_at(i),
                 ]
             });
             write_csv(
@@ -155,7 +167,8 @@ pub fn run_cmd(a: &KcArgs) -> anyhow::Result<()> {
                     "toe_in_deg": d.toe_rad.to_degrees(),
                     "spring_motion_ratio": d.spring_motion_ratio,
                     "damper_motion_ratio": d.damper_motion_ratio,
-                    "wheel_rate_n_m": k_spring * d.spring_motion_ratio.powi(2),
+                    "wheel_rate_n_m": rate_at(mid),
+                    "wheel_rate_springs_only_n_m": k_spring * d.spring_motion_ratio.powi(2),
                     "wheel_center_m": [d.wheel_center_m.x, d.wheel_center_m.y, d.wheel_center_m.z],
                     "instant_axis": d.instant_axis().map(|(p, u)| {
                         let w = d.angular_rate_rad_per_m;
@@ -198,12 +211,10 @@ pub fn run_cmd(a: &KcArgs) -> anyhow::Result<()> {
             rc_rows.iter().cloned(),
         )?;
         let k_w = |id: CornerId| {
-            corner(id).map_or(0.0, |c| c.spring_rate_n_m)
-                * if id == ids[0] {
-                    d_l.spring_motion_ratio.powi(2)
-                } else {
-                    d_r.spring_motion_ratio.powi(2)
-                }
+            wheel_rates
+                .iter()
+                .find(|(i, _)| *i == id)
+                .map_or(0.0, |(_, k)| *k)
         };
         let k_arb = if front {
             cfg.anti_roll_bar_front_n_m

@@ -549,6 +549,15 @@ impl Linkage {
     }
 }
 
+/// Installed wheel rate of a spring, N/m: −dQ/ds of its generalised force Q = −MR·F at
+/// the wheel, `k·MR² + F·dMR/ds` (spring rate `k`, force `F` at this travel, motion
+/// ratio and its slope). The second term, the preload turning with the geometry, is what
+/// a K&C rig measures on top of k·MR² (Milliken & Milliken, RCVD ch. 16: installation
+/// ratio varying with travel).
+pub fn wheel_rate_n_m(spring_rate_n_m: f64, spring_force_n: f64, mr: f64, dmr_ds: f64) -> f64 {
+    spring_rate_n_m * mr * mr + spring_force_n * dmr_ds
+}
+
 /// Roll-centre height above the ground of an axle with mirror-symmetric corners, m: where
 /// the line from the contact point through the front-view instant centre crosses the
 /// vehicle's centre plane (y = 0), above `ground_z_m`.

@@ -118,6 +118,14 @@ impl TravelTable {
         }
     }
 
+    /// The slope of the spring's motion ratio at `travel_m`, 1/m (central difference over
+    /// the neighbouring rows).
+    pub fn spring_motion_ratio_slope(&self, travel_m: f64) -> f64 {
+        let h = self.step_m;
+        (self.at(travel_m + h).spring_motion_ratio - self.at(travel_m - h).spring_motion_ratio)
+            / (2.0 * h)
+    }
+
     /// The design contact point's velocity per unit travel (vehicle frame; z ≈ 1): the
     /// direction a straight joint through the carrier must take for the tyre's ground
     /// forces to load the suspension as the linkage does (roll centre, anti-dive/squat).

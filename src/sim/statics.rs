@@ -137,10 +137,11 @@ pub fn settle_statics(
         start_pose(cfg, &road, 0.0),
         dt,
     );
-    // Wheels free to roll while the car settles: a braked wheel's contact patch cannot
-    // move along the road, and with anti-dive/anti-squat geometry (the contact point moves
-    // fore-aft with travel) the tyre's longitudinal stiffness would hold the suspension
-    // away from its free equilibrium (a K&C rig's floating plates exist for this).
+    // The free equilibrium, as a K&C rig finds it: wheels unbraked and the tyres on
+    // floating pads. A braked wheel's patch cannot move along the road, and gripping
+    // tyres resist the track change; with anti-geometry and a roll centre above the
+    // ground both held the suspension away from its free ride height.
+    w.set_floating_pads(true);
     let hold = vec![
         CornerInputs {
             brake_torque_nm: 0.0,
@@ -148,15 +149,29 @@ pub fn settle_statics(
         };
         cfg.corners.len()
     ];
+    // At least `settle_s`, then on until every wheel's travel rate has stayed below
+    // 0.05 mm/s for half a second (at most 30 s more): a soft, lightly damped corner on
+    // floating pads is still 2 % off after three of its periods.
     let mut last = None;
-    for _ in 0..(settle_s / dt) as usize {
-        last = Some(w.step(
+    let (min_steps, max_steps) = ((settle_s / dt) as usize, ((settle_s + 30.0) / dt) as usize);
+    let mut quiet = 0usize;
+    for i in 0..max_steps {
+        let o = w.step(
             Ground::Road {
                 road: &road,
                 travel_m: 0.0,
             },
             &hold,
-        )?);
+        )?;
+        let still = o
+            .corners
+            .iter()
+            .all(|c| c.suspension_velocity_m_s.abs() < 5e-5);
+        quiet = if still { quiet + 1 } else { 0 };
+        last = Some(o);
+        if i + 1 >= min_steps && quiet as f64 * dt >= 0.5 {
+            break;
+        }
     }
     let out = last.expect("settle ran");
     let (xf, xr) = axle_positions(cfg);
@@ -183,7 +198,14 @@ pub fn settle_statics(
             CornerStatics {
                 static_load_n: o.tire.fz_n,
                 unsprung_mass_kg: subtree_mass(cfg, carrier),
-                wheel_rate_n_m: c.spring_rate_n_m * c.spring_motion_ratio * c.spring_motion_ratio,
+                wheel_rate_n_m: crate::kinematics::wheel_rate_n_m(
+                    c.spring_rate_n_m,
+                    o.spring_force_n,
+                    c.spring_motion_ratio,
+                    c.travel_table
+                        .as_ref()
+                        .map_or(0.0, |t| t.spring_motion_ratio_slope(o.suspension_travel_m)),
+                ),
                 motion_ratio: c.motion_ratio,
                 spring_motion_ratio: c.spring_motion_ratio,
                 tire_vertical_stiffness_n_m: c.tire.vertical_stiffness_n_m,

@@ -250,6 +250,8 @@ pub struct VehicleWorld {
     prev_travel_m: Option<f64>,
     /// Tyre–road contact model.
     contact_mode: ContactMode,
+    /// The tyres stand on floating pads: no in-plane tyre force (settling at standstill).
+    floating_pads: bool,
 }
 
 /// Which tyre–road contact a run uses ([`crate::contact`]).
@@ -443,6 +445,7 @@ impl VehicleWorld {
             heat: None,
             prev_travel_m: None,
             contact_mode: ContactMode::default(),
+            floating_pads: false,
         }
     }
 
@@ -669,6 +672,15 @@ impl VehicleWorld {
         }
     }
 
+    /// Stand the tyres on floating pads (`true`): no in-plane tyre forces, the contact
+    /// patches free to move in the road plane, as a K&C rig settles a car. A car settled
+    /// at standstill on gripping tyres is held off its free ride height by the tyres'
+    /// scrub stiffness wherever the contact point moves sideways or fore-aft with travel
+    /// (roll centre above ground, anti-geometry), and springs to it when it sets off.
+    pub fn set_floating_pads(&mut self, on: bool) {
+        self.floating_pads = on;
+    }
+
     /// Choose the tyre–road contact model (default enveloping).
     pub fn set_contact_mode(&mut self, mode: ContactMode) {
         self.contact_mode = mode;
@@ -795,6 +807,15 @@ impl VehicleWorld {
             camber_rad: axle.dot(n).clamp(-1.0, 1.0).asin(),
         };
         let mut tf = tire::step(p, &mut c.tire_state, &kin, dt);
+        if self.floating_pads {
+            // As on a K&C rig's floating pads: the patch moves freely in the road plane
+            // (the carcass keeps no in-plane deflection; its radial one stays).
+            c.tire_state.u_m = 0.0;
+            c.tire_state.v_m = 0.0;
+            tf.fx_n = 0.0;
+            tf.fy_n = 0.0;
+            tf.mz_nm = 0.0;
+        }
         if tf.fz_n > 0.0 {
             c.rolling_radius_m = tf.rolling_radius_m;
         }
