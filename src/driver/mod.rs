@@ -293,6 +293,30 @@ impl Path {
         (best.0, best.2)
     }
 
+    /// Heading of the path at segment `i`, rad.
+    pub fn heading_rad(&self, i: usize) -> f64 {
+        let i = i.min(self.points.len() - 2);
+        let (a, b) = (self.points[i], self.points[i + 1]);
+        (b.1 - a.1).atan2(b.0 - a.0)
+    }
+
+    /// Curvature of the path `ahead_m` of arc length beyond segment `i` (left positive),
+    /// 1/m: the heading change over ±1 m of arc.
+    pub fn curvature_ahead(&self, i: usize, ahead_m: f64) -> f64 {
+        let at = |s: f64| {
+            let j = self
+                .s_m
+                .partition_point(|&v| v < s)
+                .clamp(1, self.points.len() - 1);
+            self.heading_rad(j - 1)
+        };
+        let s = self.s_m[i.min(self.s_m.len() - 1)] + ahead_m;
+        let d = at(s + 1.0) - at(s - 1.0);
+        let d = (d + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI;
+        d / 2.0
+    }
+
     /// The point `ahead_m` of arc length beyond segment `i`.
     pub fn point_ahead(&self, i: usize, ahead_m: f64) -> (f64, f64) {
         let target = self.s_m[i] + ahead_m;
@@ -351,7 +375,7 @@ pub enum SteeringProgram {
     },
     /// NHTSA fishhook with roll-rate feedback ([`Fishhook`]).
     Fishhook(Fishhook),
-    /// Closed-loop pure-pursuit follower of a path.
+    /// Closed-loop follower of a path.
     Path {
         /// The path.
         path: Path,
@@ -359,6 +383,20 @@ pub enum SteeringProgram {
         preview_s: f64,
         /// Minimum look-ahead, m.
         min_lookahead_m: f64,
+        /// Which follower.
+        follower: PathFollower,
+    },
+}
+
+/// How a path is followed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PathFollower {
+    /// Pure pursuit ([`pure_pursuit_rad`]).
+    PurePursuit,
+    /// Curvature preview with Stanley feedback ([`preview_stanley_rad`]).
+    Preview {
+        /// Lateral-error gain, 1/s.
+        gain_1_s: f64,
     },
 }
 
@@ -494,6 +532,34 @@ pub struct FollowerState {
     pub index: usize,
     /// Lateral deviation of the reference point from the path (left positive), m.
     pub deviation_m: f64,
+}
+
+/// A preview driver for bends: the path's curvature `preview_s` ahead fed forward as the
+/// Ackermann angle atan(L·κ), and the front axle's heading and lateral errors fed back as
+/// Stanley's law does (Thrun et al., "Stanley: the robot that won the DARPA Grand
+/// Challenge", J. Field Robotics 2006): δ = atan(L κ) + (ψ_path − ψ) − atan(k e / v),
+/// e the front axle's lateral offset left of the path, k `gain_1_s`. Pure pursuit alone
+/// steers only on the geometry ahead: entering a bend it turns in early and overshoots,
+/// and the body's roll swings with it inside a constant-radius bend.
+#[allow(clippy::too_many_arguments)]
+pub fn preview_stanley_rad(
+    path: &Path,
+    state: &mut FollowerState,
+    front_axle_xy: (f64, f64),
+    yaw_rad: f64,
+    speed_m_s: f64,
+    wheelbase_m: f64,
+    preview_s: f64,
+    gain_1_s: f64,
+) -> f64 {
+    let (i, dev) = path.nearest(front_axle_xy.0, front_axle_xy.1, state.index);
+    state.index = i;
+    state.deviation_m = dev;
+    let kappa = path.curvature_ahead(i, preview_s * speed_m_s);
+    let e_psi = path.heading_rad(i) - yaw_rad;
+    let e_psi = (e_psi + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+        - std::f64::consts::PI;
+    (wheelbase_m * kappa).atan() + e_psi - (gain_1_s * dev / speed_m_s.max(1.0)).atan()
 }
 
 /// Pure pursuit (Coulter 1992): road-wheel angle `δ = atan(2 L sin η / L_d)` towards the

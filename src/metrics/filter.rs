@@ -44,6 +44,46 @@ pub fn zero_phase_lowpass(x: &[f64], dt_s: f64, cutoff_hz: f64) -> Vec<f64> {
     back
 }
 
+/// One-sided power spectral density of `x` sampled every `dt_s` by Welch's method (Hann
+/// window, segments of `segment` samples, 50 % overlap, the mean removed per segment):
+/// (frequencies in Hz, PSD in units²/Hz), DC left out. Its integral over frequency is
+/// the signal's variance (Parseval). Fewer samples than a segment: one shorter segment.
+pub fn welch_psd(x: &[f64], dt_s: f64, segment: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = segment.min(x.len()).max(8) & !1;
+    if x.len() < n {
+        return (Vec::new(), Vec::new());
+    }
+    let w: Vec<f64> = (0..n)
+        .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / n as f64).cos())
+        .collect();
+    let w2: f64 = w.iter().map(|v| v * v).sum();
+    let fft = rustfft::FftPlanner::<f64>::new().plan_fft_forward(n);
+    let mut acc = vec![0.0; n / 2 + 1];
+    let mut count = 0;
+    let mut start = 0;
+    while start + n <= x.len() {
+        let seg = &x[start..start + n];
+        let m = seg.iter().sum::<f64>() / n as f64;
+        let mut buf: Vec<rustfft::num_complex::Complex<f64>> = seg
+            .iter()
+            .zip(&w)
+            .map(|(v, wi)| rustfft::num_complex::Complex::new((v - m) * wi, 0.0))
+            .collect();
+        fft.process(&mut buf);
+        for (k, a) in acc.iter_mut().enumerate() {
+            *a += buf[k].norm_sqr();
+        }
+        count += 1;
+        start += n / 2;
+    }
+    let scale = dt_s / (w2 * count as f64);
+    let f: Vec<f64> = (1..=n / 2).map(|k| k as f64 / (n as f64 * dt_s)).collect();
+    let p: Vec<f64> = (1..=n / 2)
+        .map(|k| acc[k] * scale * if k == n / 2 { 1.0 } else { 2.0 })
+        .collect();
+    (f, p)
+}
+
 /// Least-squares straight line `y = a + b x`: (b, a), or `None` with fewer than two
 /// distinct x.
 pub fn linear_fit(x: &[f64], y: &[f64]) -> Option<(f64, f64)> {
@@ -104,6 +144,26 @@ mod tests {
         // A constant passes unchanged, without a start-up transient.
         let y = zero_phase_lowpass(&[3.0; 500], dt, 10.0);
         assert!(y.iter().all(|v| (v - 3.0).abs() < 1e-12));
+    }
+
+    /// Parseval: a sine of amplitude A puts A²/2 under its PSD, at its frequency.
+    #[test]
+    fn welch_psd_holds_the_variance_at_the_right_frequency() {
+        let dt = 1e-3;
+        let x: Vec<f64> = (0..40_000)
+            .map(|i| 0.3 * (2.0 * std::f64::consts::PI * 5.0 * i as f64 * dt).sin())
+            .collect();
+        let (f, p) = welch_psd(&x, dt, 4096);
+        let df = f[1] - f[0];
+        let total: f64 = p.iter().sum::<f64>() * df;
+        assert!((total / (0.3 * 0.3 / 2.0) - 1.0).abs() < 0.02, "{total}");
+        let k = p
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .unwrap()
+            .0;
+        assert!((f[k] - 5.0).abs() <= df, "peak at {} Hz", f[k]);
     }
 
     #[test]

@@ -4,7 +4,7 @@
 pub mod filter;
 mod weighting;
 
-pub use filter::{HANDLING_CUTOFF_HZ, linear_fit, zero_phase_lowpass};
+pub use filter::{HANDLING_CUTOFF_HZ, linear_fit, welch_psd, zero_phase_lowpass};
 pub use weighting::{Weighting, WeightingFilter};
 
 use serde::Serialize;
@@ -262,27 +262,52 @@ pub fn step_response(t: &[f64], r: &[f64], t0_s: f64) -> StepResponse {
     }
 }
 
-/// Overshoot of a sustained response (e.g. roll in a bend), %: the peak of |x| against the
-/// mean of |x| over the second that ends when |x| last exceeds half its peak.
-pub fn sustained_overshoot_pct(t: &[f64], x: &[f64]) -> f64 {
+/// Overshoot of a sustained response (e.g. roll in a bend), %: the peak of |x| against
+/// the sustained level, the median of |x| over the samples where it exceeds half its peak
+/// (the plateau is most of them; the rise, the overshoot hump and a bend's exit are not,
+/// so they do not pull the level as a window at the exit would).
+pub fn sustained_overshoot_pct(x: &[f64]) -> f64 {
     let peak = peak_abs(x);
     if peak <= 0.0 {
         return 0.0;
     }
-    let Some(last) = x.iter().rposition(|v| v.abs() > 0.5 * peak) else {
-        return 0.0;
-    };
-    let t_end = t[last];
-    let window: Vec<f64> = t
+    let mut above: Vec<f64> = x
         .iter()
-        .zip(x)
-        .filter(|(ti, _)| **ti > t_end - 1.0 && **ti <= t_end)
-        .map(|(_, v)| v.abs())
+        .map(|v| v.abs())
+        .filter(|v| *v > 0.5 * peak)
         .collect();
-    let sustained = mean(&window);
-    if sustained > 0.0 {
-        (peak - sustained) / sustained * 100.0
-    } else {
-        0.0
+    if above.is_empty() {
+        return 0.0;
+    }
+    above.sort_by(f64::total_cmp);
+    let sustained = above[above.len() / 2];
+    (peak - sustained) / sustained * 100.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A bend's roll by construction: a ramp to a 1.2 hump, a 3 s plateau at 1.0, the
+    /// exit ramp to zero: 20 % overshoot whatever the exit (a window at the exit read the
+    /// falling roll as the plateau).
+    #[test]
+    fn overshoot_against_the_plateau() {
+        let dt = 1e-3;
+        let x: Vec<f64> = (0..7000)
+            .map(|i| {
+                let t = i as f64 * dt;
+                match t {
+                    t if t < 1.0 => 1.2 * t,
+                    t if t < 1.5 => 1.2 - 0.4 * (t - 1.0),
+                    t if t < 5.0 => 1.0,
+                    t if t < 6.0 => 1.0 - (t - 5.0),
+                    _ => 0.0,
+                }
+            })
+            .collect();
+        let o = sustained_overshoot_pct(&x);
+        assert!((o - 20.0).abs() < 0.5, "{o}");
+        assert!(sustained_overshoot_pct(&[0.0; 10]).abs() < 1e-12);
     }
 }

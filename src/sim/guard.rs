@@ -179,7 +179,7 @@ impl Guard {
     }
 
     /// Check one step's sample and world.
-    pub fn check(&self, s: &Sample, world: &VehicleWorld) -> Result<(), VehicleError> {
+    pub fn check(&self, s: &Sample, world: &VehicleWorld) -> Result<(String, f64), VehicleError> {
         let fail = |location: &str, signal: &str, value: f64, limit: f64, cause: &str| {
             Err(VehicleError::Diverged {
                 time_s: s.time_s,
@@ -281,7 +281,7 @@ impl Guard {
                 "energy growing without an input that could supply it: the step diverged (reduce dt_s) or a force law is non-physical",
             );
         }
-        Ok(())
+        Ok((joint.to_string(), err))
     }
 }
 

@@ -20,7 +20,10 @@ pub use report::MetricsAccumulator;
 pub use scenario::{Scenario, ScenarioError, SteeringSpec, apply_override};
 
 use crate::damper::{BypassMode, Damper, DamperSpec, TableGrid, TabulatedVsa, load_damper};
-use crate::driver::{FollowerState, SpeedController, SteeringProgram, pure_pursuit_rad};
+use crate::driver::{
+    FollowerState, PathFollower, SpeedController, SteeringProgram, preview_stanley_rad,
+    pure_pursuit_rad,
+};
 use crate::road::{Road, RoadModel, load_road};
 use crate::vehicle::{
     CornerId, CornerInputs, CornerOutput, Ground, VehicleConfig, VehicleError, VehicleWorld,
@@ -333,15 +336,33 @@ impl Run {
             n
         ];
         let settle_steps = (s.settle_s / s.dt_s).round() as usize;
-        for _ in 0..settle_steps {
-            world.step(
+        // On a flat road the car settles on floating pads (no in-plane tyre force), so it
+        // sets off at its free ride height; on an uneven road gripping tyres keep it from
+        // sliding down the local slopes.
+        world.set_floating_pads(setup.road.is_flat());
+        // At least `settle_s`, then on until every wheel's travel rate has stayed below
+        // 0.05 mm/s for 0.5 s (at most 30 s more): a car that sets off still bouncing
+        // turns the anti-geometry's fore-aft patch motion into a tyre-force pulse.
+        let mut quiet = 0usize;
+        let max_steps = settle_steps + (30.0 / s.dt_s).round() as usize;
+        for i in 0..max_steps {
+            let o = world.step(
                 Ground::Road {
                     road: &setup.road,
                     travel_m: 0.0,
                 },
                 &hold,
             )?;
+            let still = o
+                .corners
+                .iter()
+                .all(|c| c.suspension_velocity_m_s.abs() < 5e-5);
+            quiet = if still { quiet + 1 } else { 0 };
+            if i + 1 >= settle_steps && quiet as f64 * s.dt_s >= 0.5 {
+                break;
+            }
         }
+        world.set_floating_pads(false);
         world.set_damper_heat(s.damper_heat);
         world.set_contact_mode(s.tire_contact);
         let v0 = s.speed.target_m_s(0.0);
@@ -411,18 +432,37 @@ impl Run {
                 path,
                 preview_s,
                 min_lookahead_m,
+                follower,
             } => {
-                let rear = *b.position() * DVec3::new(self.rear_axle_x_m, 0.0, 0.0);
-                let delta = pure_pursuit_rad(
-                    path,
-                    &mut self.follower,
-                    (rear.x, rear.y),
-                    yaw,
-                    speed.max(1.0),
-                    self.wheelbase_m,
-                    *preview_s,
-                    *min_lookahead_m,
-                );
+                let delta = match follower {
+                    PathFollower::PurePursuit => {
+                        let rear = *b.position() * DVec3::new(self.rear_axle_x_m, 0.0, 0.0);
+                        pure_pursuit_rad(
+                            path,
+                            &mut self.follower,
+                            (rear.x, rear.y),
+                            yaw,
+                            speed.max(1.0),
+                            self.wheelbase_m,
+                            *preview_s,
+                            *min_lookahead_m,
+                        )
+                    }
+                    PathFollower::Preview { gain_1_s } => {
+                        let front = *b.position()
+                            * DVec3::new(self.rear_axle_x_m + self.wheelbase_m, 0.0, 0.0);
+                        preview_stanley_rad(
+                            path,
+                            &mut self.follower,
+                            (front.x, front.y),
+                            yaw,
+                            speed.max(1.0),
+                            self.wheelbase_m,
+                            *preview_s,
+                            *gain_1_s,
+                        )
+                    }
+                };
                 (delta * v.steering_ratio).clamp(-8.0, 8.0)
             }
             SteeringProgram::Fishhook(f) => {
@@ -543,6 +583,10 @@ pub struct RunResult {
     pub wall_time_s: f64,
     /// Run info.
     pub info: RunInfo,
+    /// Rapier solver iterations of the run.
+    pub solver_iterations: usize,
+    /// The largest joint constraint violation of the run and its joint, m.
+    pub max_joint_error_m: (String, f64),
 }
 
 impl RunResult {
@@ -630,11 +674,15 @@ pub fn run(
     let mut record = SampleRecord::default();
     let mut end = RunEnd::Completed;
     let mut steps_run = 0;
+    let mut max_joint_error = (String::new(), 0.0f64);
     let t0 = Instant::now();
     for i in 0..n {
         steps_run += 1;
         let s = r.step(setup)?;
-        guard.check(&s, &r.world)?;
+        let (joint, err) = guard.check(&s, &r.world)?;
+        if err > max_joint_error.1 {
+            max_joint_error = (joint, err);
+        }
         for o in observers.iter_mut() {
             o.observe_step(&s, &r.world)?;
         }
@@ -672,6 +720,8 @@ pub fn run(
         steps_run,
         wall_time_s: wall,
         info,
+        solver_iterations: r.world.world.integration_parameters.num_solver_iterations,
+        max_joint_error_m: max_joint_error,
     })
 }
 

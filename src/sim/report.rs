@@ -331,7 +331,7 @@ pub fn run_metrics(setup: &RunSetup, r: &RunResult) -> Value {
     } else {
         handling.insert(
             "roll_overshoot_pct".into(),
-            json!(sustained_overshoot_pct(&t, &roll)),
+            json!(sustained_overshoot_pct(&roll)),
         );
     }
     handling.insert("peak_pitch_deg".into(), json!(a.pitch_deg.peak_abs()));
@@ -568,6 +568,11 @@ pub fn run_metrics(setup: &RunSetup, r: &RunResult) -> Value {
         "metrics_steps": a.steps,
         "wall_time_s": r.wall_time_s,
         "real_time_factor": r.metrics_duration_s() / r.wall_time_s,
+        "solver": {
+            "iterations": r.solver_iterations,
+            "max_joint_error_m": r.max_joint_error_m.1,
+            "worst_joint": r.max_joint_error_m.0,
+        },
         "comfort": comfort_group,
         "handling": Value::Object(handling),
         "road_holding": {

@@ -136,6 +136,10 @@ enum RawSteering {
         corner_radius_m: Option<f64>,
         #[serde(default)]
         approach_m: Option<f64>,
+        #[serde(default)]
+        follower: Option<String>,
+        #[serde(default)]
+        gain_1_s: Option<f64>,
     },
 }
 
@@ -206,6 +210,8 @@ pub enum SteeringSpec {
         corner_radius_m: f64,
         /// Straight before the corner, m.
         approach_m: f64,
+        /// Which follower.
+        follower: crate::driver::PathFollower,
     },
 }
 
@@ -234,6 +240,7 @@ impl SteeringSpec {
                 min_lookahead_m,
                 corner_radius_m,
                 approach_m,
+                follower,
             } => SteeringProgram::Path {
                 path: match path.as_str() {
                     "iso3888_1" => DrivePath::iso3888_1(),
@@ -244,6 +251,7 @@ impl SteeringSpec {
                 },
                 preview_s: *preview_s,
                 min_lookahead_m: *min_lookahead_m,
+                follower: *follower,
             },
         }
     }
@@ -548,7 +556,38 @@ impl Scenario {
                 min_lookahead_m,
                 corner_radius_m,
                 approach_m,
+                follower,
+                gain_1_s,
             } => {
+                let follower = match follower.as_deref() {
+                    None | Some("pure_pursuit") => {
+                        if let Some(g) = gain_1_s {
+                            return Err(bad(
+                                "steering.gain_1_s",
+                                g,
+                                "applies only to follower = \"preview\"",
+                            ));
+                        }
+                        crate::driver::PathFollower::PurePursuit
+                    }
+                    Some("preview") => crate::driver::PathFollower::Preview {
+                        gain_1_s: range(
+                            "steering.gain_1_s",
+                            gain_1_s.unwrap_or(1.0),
+                            0.01,
+                            20.0,
+                            "a lateral-error gain of 0.01 to 20 1/s",
+                        )?,
+                    },
+                    Some(other) => {
+                        return Err(ScenarioError::Invalid {
+                            path: path.to_path_buf(),
+                            key: "steering.follower".into(),
+                            value: format!("\"{other}\""),
+                            reason: "expected pure_pursuit or preview".into(),
+                        });
+                    }
+                };
                 if !["iso3888_1", "iso3888_2", "corner_90", "circle"].contains(&p.as_str()) {
                     return Err(ScenarioError::Invalid {
                         path: path.to_path_buf(),
@@ -601,6 +640,7 @@ impl Scenario {
                         5000.0,
                         "a straight approach of up to 5 km",
                     )?,
+                    follower,
                 }
             }
         };
