@@ -147,6 +147,90 @@ fn draw_lines(
     Ok(())
 }
 
+/// Draw `series` on log–log axes (points with x or y ≤ 0 are left out), `bands` shaded.
+pub fn log_log_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    bands: &[Band],
+) -> anyhow::Result<()> {
+    crate::output::write_with(path, |p| {
+        register_font();
+        let root = BitMapBackend::new(p, (1000, 650)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let pos = |v: &f64| *v > 0.0 && v.is_finite();
+        // Decades around the data: the linear range's padding would reach below zero.
+        let log_range = |vals: Vec<f64>| {
+            let lo = vals.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = vals.iter().copied().fold(0.0f64, f64::max);
+            if lo.is_finite() && hi > lo {
+                (lo / 1.5, hi * 1.5)
+            } else {
+                (0.1, 10.0)
+            }
+        };
+        let xs: Vec<f64> = series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.0))
+            .filter(pos)
+            .collect();
+        let ys: Vec<f64> = series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1))
+            .filter(pos)
+            .collect();
+        let (x0, x1) = log_range(xs);
+        let (y0, y1) = log_range(ys);
+        // Eight decades of PSD at most: below that lies numerical floor, not ride.
+        let y0 = y0.max(y1 * 1e-8);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 24))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(80)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .label_style(("sans-serif", 15))
+            .draw()?;
+        for b in bands {
+            let style = RGBColor(120, 200, 120).mix(0.18).filled();
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(b.from.max(x0), y0), (b.to.min(x1), y1)],
+                    style,
+                )))?
+                .label(b.label.clone())
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], style));
+        }
+        for (i, s) in series.iter().enumerate() {
+            let c = COLORS[i % COLORS.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    s.points.iter().copied().filter(|p| pos(&p.0) && pos(&p.1)),
+                    c.stroke_width(2),
+                ))?
+                .label(s.label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()?;
+        root.present()?;
+        Ok(())
+    })
+}
+
 /// Grouped bar chart: for each category, one bar per series (values as given).
 pub fn bar_plot(
     path: &Path,

@@ -238,3 +238,52 @@ fn headline_comfort_vsa_rides_like_passive_soft() {
         aw("passive_hard")
     );
 }
+
+/// `compare --suite handling` runs every handling manoeuvre of the suite (shortened here)
+/// and writes one comparison per scenario and the suite table naming each of them.
+#[test]
+fn the_handling_suite_runs_every_manoeuvre() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("suite");
+    let scenarios = root().join("scenarios");
+    ok(&[
+        "compare",
+        "--suite",
+        "handling",
+        "--scenarios-dir",
+        scenarios.to_str().unwrap(),
+        "--set",
+        "duration_s=2.5",
+        "--set",
+        "settle_s=0.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let md = std::fs::read_to_string(out.join("suite.md")).unwrap();
+    let js: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("suite.json")).unwrap()).unwrap();
+    for (name, _) in vsasim::cli::compare::HANDLING_SUITE {
+        assert!(
+            md.contains(&format!("## {name}")),
+            "{name} missing from suite.md"
+        );
+        assert!(js[name]["vsa_pistons_at_peak_roll"].is_string(), "{name}");
+        assert!(out.join(name).join("comparison.json").is_file(), "{name}");
+        assert!(
+            out.join(name).join("seat_accel_psd.png").is_file(),
+            "{name}"
+        );
+    }
+    // A recording is per scenario: asking the suite for one is a clear error.
+    let o = vsasim(&[
+        "compare",
+        "--suite",
+        "handling",
+        "--rrd",
+        dir.path().join("x.rrd").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("per scenario"));
+}

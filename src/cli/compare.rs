@@ -11,6 +11,7 @@ use crate::plot::{Band, Series, bar_plot, line_plot};
 use crate::sim::report::run_metrics;
 use crate::sim::{Observer, RunSetup, Sample, Scenario, run};
 
+/// `vsasim compare` arguments.
 #[derive(Debug, Args)]
 pub struct CompareArgs {
     /// Scenario file (or `--suite`).
@@ -44,7 +45,7 @@ pub struct CompareArgs {
     telemetry: super::telemetry::TelemetryArgs,
 }
 
-/// Key metrics of the comparison table: (JSON pointer, label, lower is better).
+/// Key metrics of the comparison table: (JSON pointer, label).
 pub const KEY_METRICS: [(&str, &str); 11] = [
     ("/comfort/aw_z_m_s2", "seat a_w,z [m/s²]"),
     ("/comfort/vdv_z_m_s1_75", "seat VDV z [m/s^1.75]"),
@@ -63,15 +64,21 @@ pub const KEY_METRICS: [(&str, &str); 11] = [
 ];
 
 /// What `compare` writes (removed first, see [`OutputDir::prepare`]).
-const COMPARE_OUTPUTS: [&str; 5] = [
+const COMPARE_OUTPUTS: [&str; 6] = [
     "comparison.json",
     "comparison.md",
     "metrics_bars.png",
+    "seat_accel_psd.png",
     "seat_accel_z.png",
     "roll.png",
 ];
 /// Per-corner plots of `compare`, by prefix.
-const COMPARE_OUTPUT_PREFIXES: [&str; 3] = ["damper_position_", "damper_force_", "tire_load_"];
+const COMPARE_OUTPUT_PREFIXES: [&str; 4] = [
+    "damper_position_",
+    "damper_force_",
+    "tire_load_",
+    "piston_histogram_",
+];
 
 struct RunOut {
     name: String,
@@ -157,6 +164,7 @@ pub const HANDLING_SUITE: [(&str, &[(&str, &str)]); 9] = [
         "fishhook_nhtsa",
         &[
             ("/handling/peak_roll_deg", "peak roll [°]"),
+            ("/handling/peak_roll_rate_deg_s", "peak roll rate [°/s]"),
             (
                 "/handling/min_loaded_side_tyre_load_n",
                 "min loaded-side tyre load [N]",
@@ -213,6 +221,7 @@ pub const HANDLING_SUITE: [(&str, &[(&str, &str)]); 9] = [
     ),
 ];
 
+/// `vsasim compare`: one scenario, or the suite.
 pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
     match (&a.scenario, &a.suite) {
         (Some(s), None) => compare_scenario(a, s, &a.out, &a.telemetry).map(|_| ()),
@@ -474,6 +483,15 @@ fn compare_scenario(
         .iter()
         .filter(|r| r.name == "passive_soft" || r.name == "passive_hard")
         .collect();
+    // Metrics that mean nothing for this scenario are left out: handling on a straight
+    // run, comfort of a manoeuvre on a flat road.
+    let straight = matches!(
+        scenario.steering,
+        crate::sim::SteeringSpec::Open(crate::driver::SteeringProgram::None)
+    );
+    let flat = setups[0].road.is_flat();
+    let relevant =
+        |p: &str| !(straight && p.starts_with("/handling/") || flat && p.starts_with("/comfort/"));
     let mut md = format!(
         "# {}\n\n{}\n\n| metric |",
         scenario.name, scenario.description
@@ -499,7 +517,7 @@ fn compare_scenario(
     md += &"---:|".repeat(ncols);
     md += "\n";
     for (p, label) in KEY_METRICS {
-        if runs.iter().all(|r| !get(r, p).is_finite()) {
+        if runs.iter().all(|r| !get(r, p).is_finite()) || !relevant(p) {
             continue;
         }
         md += &format!("| {label} |");
@@ -541,7 +559,7 @@ fn compare_scenario(
     // Plots.
     let cats: Vec<String> = KEY_METRICS
         .iter()
-        .filter(|(p, _)| runs.iter().any(|r| get(r, p).is_finite()))
+        .filter(|(p, _)| relevant(p) && runs.iter().any(|r| get(r, p).is_finite()))
         .map(|(_, l)| l.to_string())
         .collect();
     let hard = runs
@@ -553,7 +571,7 @@ fn compare_scenario(
         .map(|r| {
             let v = KEY_METRICS
                 .iter()
-                .filter(|(p, _)| runs.iter().any(|r| get(r, p).is_finite()))
+                .filter(|(p, _)| relevant(p) && runs.iter().any(|r| get(r, p).is_finite()))
                 .map(|(p, _)| 100.0 * get(r, p) / get(hard, p))
                 .collect();
             (r.name.clone(), v)
@@ -569,18 +587,37 @@ fn compare_scenario(
         &cats,
         &bars,
     )?;
-    let every = (runs[0].samples.len() / 4000).max(1);
+    // Transient overlays zoomed on the manoeuvre: from 1 s before |roll| first exceeds a
+    // tenth of its peak to 1.5 s after it last does (the whole run when it never rolls).
+    let (t_lo, t_hi) = {
+        let s = &runs[0].samples;
+        let peak = s
+            .iter()
+            .map(|x| x.attitude_rad[0].abs())
+            .fold(0.0, f64::max);
+        let on = |x: &&Sample| x.attitude_rad[0].abs() > 0.1 * peak;
+        match (s.iter().find(on), s.iter().rev().find(on)) {
+            (Some(a), Some(b)) if !straight && peak > 0.0 => (a.time_s - 1.0, b.time_s + 1.5),
+            _ => (f64::NEG_INFINITY, f64::INFINITY),
+        }
+    };
+    let zoomed = |r: &RunOut| -> Vec<Sample> {
+        r.samples
+            .iter()
+            .filter(|s| s.time_s >= t_lo && s.time_s <= t_hi)
+            .cloned()
+            .collect()
+    };
+    let windows: Vec<Vec<Sample>> = runs.iter().map(zoomed).collect();
+    let every = (windows[0].len() / 4000).max(1);
     // One series per run of a signal against time, thinned to about 4000 points.
     let per_run = |f: &dyn Fn(&Sample) -> f64| -> Vec<Series> {
         runs.iter()
-            .map(|r| {
+            .zip(&windows)
+            .map(|(r, w)| {
                 Series::new(
                     r.name.clone(),
-                    r.samples
-                        .iter()
-                        .step_by(every)
-                        .map(|s| (s.time_s, f(s)))
-                        .collect(),
+                    w.iter().step_by(every).map(|s| (s.time_s, f(s))).collect(),
                 )
             })
             .collect()
@@ -600,6 +637,79 @@ fn compare_scenario(
             bands,
         )
     };
+    // The seat's vertical acceleration as a ride engineer reads it: its PSD (Welch, Hann,
+    // 50 % overlap, ~0.1 Hz), the band where ISO 2631-1's Wk weighting is within 3 dB of
+    // its maximum shaded.
+    let psd: Vec<Series> = runs
+        .iter()
+        .map(|r| {
+            let dt = match r.samples.as_slice() {
+                [a, b, ..] => b.time_s - a.time_s,
+                _ => scenario.dt_s,
+            };
+            let x: Vec<f64> = r
+                .samples
+                .iter()
+                .map(|s| s.seat_accel_body_m_s2[2])
+                .collect();
+            let seg = ((10.0 / dt) as usize).next_power_of_two().min(x.len());
+            let (f, p) = crate::metrics::welch_psd(&x, dt, seg);
+            // Averaged in 1/12-octave bands (a ride engineer's smoothing: the raw
+            // periodogram of one road is a comb of wheelbase notches and spikes).
+            let mut bands: Vec<(i64, f64, f64, usize)> = Vec::new();
+            for (fi, pi) in f
+                .into_iter()
+                .zip(p)
+                .filter(|(f, _)| (0.2..=100.0).contains(f))
+            {
+                let b = (12.0 * fi.log2()).floor() as i64;
+                match bands.last_mut() {
+                    Some(last) if last.0 == b => {
+                        last.1 += fi;
+                        last.2 += pi;
+                        last.3 += 1;
+                    }
+                    _ => bands.push((b, fi, pi, 1)),
+                }
+            }
+            Series::new(
+                r.name.clone(),
+                bands
+                    .into_iter()
+                    .map(|(_, fs, ps, n)| (fs / n as f64, ps / n as f64))
+                    .collect(),
+            )
+        })
+        .collect();
+    let wk = crate::metrics::Weighting::Wk;
+    let g: Vec<(f64, f64)> = (0..400)
+        .map(|i| {
+            let f = 0.1 * 10f64.powf(i as f64 / 100.0);
+            (f, wk.analog_gain(f))
+        })
+        .collect();
+    let gmax = g.iter().map(|p| p.1).fold(0.0, f64::max);
+    let in_band: Vec<f64> = g
+        .iter()
+        .filter(|p| p.1 >= gmax / std::f64::consts::SQRT_2)
+        .map(|p| p.0)
+        .collect();
+    let bands: Vec<Band> = match (in_band.first(), in_band.last()) {
+        (Some(&a), Some(&b)) => vec![Band {
+            from: a,
+            to: b,
+            label: format!("Wk within 3 dB of its peak ({a:.1}–{b:.1} Hz)"),
+        }],
+        _ => Vec::new(),
+    };
+    crate::plot::log_log_plot(
+        &out.join("seat_accel_psd.png"),
+        "Driver-seat vertical acceleration: PSD (Welch, 1/12-octave averages)",
+        "frequency [Hz]",
+        "PSD [(m/s²)²/Hz]",
+        &psd,
+        &bands,
+    )?;
     overlay(
         &|s| s.seat_accel_body_m_s2[2],
         "seat_accel_z.png",
@@ -653,6 +763,53 @@ fn compare_scenario(
         "piston position [mm]",
         &span_series,
         &[],
+    )?;
+    // Where the piston spends its time against the groove span: % of the run per 1 mm.
+    let hist: Vec<Series> = runs
+        .iter()
+        .map(|r| {
+            let x: Vec<f64> = r
+                .samples
+                .iter()
+                .map(|s| s.corners[k].damper_position_m * 1e3)
+                .collect();
+            let (lo, hi) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |m, v| {
+                (m.0.min(*v), m.1.max(*v))
+            });
+            let (lo, hi) = (lo.floor(), hi.ceil().max(lo.floor() + 1.0));
+            let n = (hi - lo) as usize;
+            let mut bins = vec![0.0; n.max(1)];
+            for v in &x {
+                let i = ((v - lo) as usize).min(bins.len() - 1);
+                bins[i] += 100.0 / x.len().max(1) as f64;
+            }
+            let mut pts = Vec::with_capacity(2 * bins.len() + 2);
+            pts.push((lo, 0.0));
+            for (i, b) in bins.iter().enumerate() {
+                pts.push((lo + i as f64, *b));
+                pts.push((lo + i as f64 + 1.0, *b));
+            }
+            pts.push((hi, 0.0));
+            Series::new(r.name.clone(), pts)
+        })
+        .collect();
+    let span_band: Vec<Band> = runs
+        .iter()
+        .find_map(|r| r.spans[k])
+        .map(|(lo, hi)| Band {
+            from: lo * 1e3,
+            to: hi * 1e3,
+            label: "bypass groove span (soft)".into(),
+        })
+        .into_iter()
+        .collect();
+    line_plot(
+        &out.join(format!("piston_histogram_{cid}.png")),
+        &format!("{cid} piston position: time spent per 1 mm, against the groove span"),
+        "piston position [mm] (extension +)",
+        "time [% of the run]",
+        &hist,
+        &span_band,
     )?;
     overlay(
         &|s| s.corners[k].damper.force_n,

@@ -1,7 +1,7 @@
 //! The command line: argument structs (what the flags say, no I/O) and one function per
 //! subcommand that resolves them into a validated run and executes it.
 
-mod compare;
+pub mod compare;
 mod dyno;
 mod kc;
 mod metrics;

@@ -139,6 +139,11 @@ impl RoadModel {
             friction: 1.0,
         }
     }
+
+    /// Flat everywhere: a flat surface without obstacles (no ride input).
+    pub fn is_flat(&self) -> bool {
+        matches!(self.surface, Surface::Flat) && self.obstacles.is_empty()
+    }
 }
 
 impl Road for RoadModel {
