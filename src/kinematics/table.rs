@@ -91,15 +91,25 @@ impl TravelTable {
         let last = self.rows.len() - 1;
         let below = u.is_nan() || u <= 0.0;
         if below || u >= last as f64 {
-            let (r, ds) = if below {
-                (self.rows[0], travel_m - self.first_m)
+            let (r, next, ds) = if below {
+                (self.rows[0], self.rows[1], travel_m - self.first_m)
             } else {
-                (self.rows[last], travel_m - self.range_m().1)
+                (
+                    self.rows[last],
+                    self.rows[last - 1],
+                    travel_m - self.range_m().1,
+                )
             };
             let ds = if ds.is_finite() { ds } else { 0.0 };
+            // The end row's slopes carry the lengths, the carrier's rotation and the wheel
+            // centre on (held fixed, the wheel would stop following its carrier).
+            let slope = if below { 1.0 } else { -1.0 } / self.step_m;
             return TravelRow {
                 spring_length_m: r.spring_length_m - r.spring_motion_ratio * ds,
                 damper_length_m: r.damper_length_m - r.damper_motion_ratio * ds,
+                rotation_rad: r.rotation_rad + (next.rotation_rad - r.rotation_rad) * slope * ds,
+                wheel_center_offset_m: r.wheel_center_offset_m
+                    + (next.wheel_center_offset_m - r.wheel_center_offset_m) * slope * ds,
                 ..r
             };
         }
@@ -194,6 +204,18 @@ mod tests {
             (past.damper_length_m - (end.damper_length_m - end.damper_motion_ratio * 0.02)).abs()
                 < 1e-12
         );
+        // The wheel centre and the carrier's rotation continue along the end slope too.
+        let (a, b) = (t.at(0.099), t.at(0.1));
+        let c = t.at(0.12);
+        let want =
+            b.wheel_center_offset_m + (b.wheel_center_offset_m - a.wheel_center_offset_m) * 20.0;
+        assert!((c.wheel_center_offset_m - want).norm() < 1e-9);
+        assert!(
+            (c.wheel_center_offset_m.z - 0.12).abs() < 1e-6,
+            "travel is the centre's z"
+        );
+        let below = t.at(-0.12);
+        assert!((below.wheel_center_offset_m.z + 0.12).abs() < 1e-6);
         // The contact path's vertical rate is about one (travel is vertical).
         assert!((t.contact_path_rate().z - 1.0).abs() < 0.1);
     }

@@ -700,8 +700,9 @@ impl VehicleWorld {
         }
     }
 
-    /// Stage 3: anti-roll bars: F = k (q_left − q_right) pushes the more compressed wheel
-    /// down and the other up, reacted by the chassis.
+    /// Stage 3: anti-roll bars: F = k (s_left − s_right) on the wheel travels pushes the
+    /// more compressed wheel down and the other up, reacted by the chassis (along each
+    /// joint as a generalised force).
     fn anti_roll_bars(&mut self, arb: &[Option<ArbCorner>; 4]) {
         let bodies = &mut self.world.bodies;
         for (l, r, k) in [
