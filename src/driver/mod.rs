@@ -311,10 +311,7 @@ impl Path {
             self.heading_rad(j - 1)
         };
         let s = self.s_m[i.min(self.s_m.len() - 1)] + ahead_m;
-        let d = at(s + 1.0) - at(s - 1.0);
-        let d = (d + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
-            - std::f64::consts::PI;
-        d / 2.0
+        wrap_pi(at(s + 1.0) - at(s - 1.0)) / 2.0
     }
 
     /// The point `ahead_m` of arc length beyond segment `i`.
@@ -534,6 +531,12 @@ pub struct FollowerState {
     pub deviation_m: f64,
 }
 
+/// An angle wrapped into [−π, π), rad.
+fn wrap_pi(a: f64) -> f64 {
+    use std::f64::consts::PI;
+    (a + PI).rem_euclid(2.0 * PI) - PI
+}
+
 /// A preview driver for bends: the path's curvature `preview_s` ahead fed forward as the
 /// Ackermann angle atan(L·κ), and the front axle's heading and lateral errors fed back as
 /// Stanley's law does (Thrun et al., "Stanley: the robot that won the DARPA Grand
@@ -556,9 +559,7 @@ pub fn preview_stanley_rad(
     state.index = i;
     state.deviation_m = dev;
     let kappa = path.curvature_ahead(i, preview_s * speed_m_s);
-    let e_psi = path.heading_rad(i) - yaw_rad;
-    let e_psi = (e_psi + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
-        - std::f64::consts::PI;
+    let e_psi = wrap_pi(path.heading_rad(i) - yaw_rad);
     (wheelbase_m * kappa).atan() + e_psi - (gain_1_s * dev / speed_m_s.max(1.0)).atan()
 }
 

@@ -286,6 +286,44 @@ pub struct Run {
     rim_speed_m_s: Vec<f64>,
 }
 
+/// Settle `world` at standstill on `road`, wheels unbraked: at least `min_s`, then on
+/// until every wheel's travel rate has stayed below 0.05 mm/s for 0.5 s (at most 30 s
+/// more: a soft, lightly damped corner is still 2 % off after three of its periods).
+/// Returns the last step's output.
+pub(crate) fn settle_until_still(
+    world: &mut VehicleWorld,
+    road: &dyn Road,
+    min_s: f64,
+) -> Result<crate::vehicle::StepOutput, VehicleError> {
+    let dt = world.world.integration_parameters.dt;
+    // A braked wheel's patch cannot move along the road: with anti-dive/anti-squat
+    // geometry the tyre would hold the suspension off its free equilibrium.
+    let hold = vec![CornerInputs::default(); world.corner_ids().len()];
+    let min_steps = (min_s / dt).round() as usize;
+    let max_steps = min_steps.max(1) + (30.0 / dt).round() as usize;
+    let mut quiet = 0usize;
+    let mut last = None;
+    for i in 0..max_steps {
+        let o = world.step(
+            Ground::Road {
+                road,
+                travel_m: 0.0,
+            },
+            &hold,
+        )?;
+        let still = o
+            .corners
+            .iter()
+            .all(|c| c.suspension_velocity_m_s.abs() < 5e-5);
+        quiet = if still { quiet + 1 } else { 0 };
+        last = Some(o);
+        if i + 1 >= min_steps && quiet as f64 * dt >= 0.5 {
+            break;
+        }
+    }
+    Ok(last.expect("at least one settling step"))
+}
+
 /// Front and rear axle x in the chassis frame, m.
 pub fn axle_positions(vehicle: &VehicleConfig) -> (f64, f64) {
     let zero = vehicle.urdf.zero_poses(Pose::identity());
@@ -323,45 +361,16 @@ impl Run {
         guard::check_step_stability(v, &setup.dampers, s.dt_s)?;
         let pose = start_pose(v, &setup.road, 0.0);
         let mut world = VehicleWorld::new(v.clone(), setup.dampers.clone(), pose, s.dt_s);
-        let n = world.corner_ids().len();
         // Wheels free to roll while the car settles: a braked wheel's contact patch cannot
         // move along the road, and with anti-dive/anti-squat geometry (the contact point moves
         // fore-aft with travel) the tyre's longitudinal stiffness would hold the suspension
         // away from its free equilibrium (a K&C rig's floating plates exist for this).
-        let hold = vec![
-            CornerInputs {
-                brake_torque_nm: 0.0,
-                ..CornerInputs::default()
-            };
-            n
-        ];
-        let settle_steps = (s.settle_s / s.dt_s).round() as usize;
         // On a flat road the car settles on floating pads (no in-plane tyre force), so it
         // sets off at its free ride height; on an uneven road gripping tyres keep it from
-        // sliding down the local slopes.
+        // sliding down the local slopes. A car that sets off still bouncing would turn the
+        // anti-geometry's fore-aft patch motion into a tyre-force pulse.
         world.set_floating_pads(setup.road.is_flat());
-        // At least `settle_s`, then on until every wheel's travel rate has stayed below
-        // 0.05 mm/s for 0.5 s (at most 30 s more): a car that sets off still bouncing
-        // turns the anti-geometry's fore-aft patch motion into a tyre-force pulse.
-        let mut quiet = 0usize;
-        let max_steps = settle_steps + (30.0 / s.dt_s).round() as usize;
-        for i in 0..max_steps {
-            let o = world.step(
-                Ground::Road {
-                    road: &setup.road,
-                    travel_m: 0.0,
-                },
-                &hold,
-            )?;
-            let still = o
-                .corners
-                .iter()
-                .all(|c| c.suspension_velocity_m_s.abs() < 5e-5);
-            quiet = if still { quiet + 1 } else { 0 };
-            if i + 1 >= settle_steps && quiet as f64 * s.dt_s >= 0.5 {
-                break;
-            }
-        }
+        settle_until_still(&mut world, &setup.road, s.settle_s)?;
         world.set_floating_pads(false);
         world.set_damper_heat(s.damper_heat);
         world.set_contact_mode(s.tire_contact);

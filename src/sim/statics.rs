@@ -142,38 +142,7 @@ pub fn settle_statics(
     // tyres resist the track change; with anti-geometry and a roll centre above the
     // ground both held the suspension away from its free ride height.
     w.set_floating_pads(true);
-    let hold = vec![
-        CornerInputs {
-            brake_torque_nm: 0.0,
-            ..CornerInputs::default()
-        };
-        cfg.corners.len()
-    ];
-    // At least `settle_s`, then on until every wheel's travel rate has stayed below
-    // 0.05 mm/s for half a second (at most 30 s more): a soft, lightly damped corner on
-    // floating pads is still 2 % off after three of its periods.
-    let mut last = None;
-    let (min_steps, max_steps) = ((settle_s / dt) as usize, ((settle_s + 30.0) / dt) as usize);
-    let mut quiet = 0usize;
-    for i in 0..max_steps {
-        let o = w.step(
-            Ground::Road {
-                road: &road,
-                travel_m: 0.0,
-            },
-            &hold,
-        )?;
-        let still = o
-            .corners
-            .iter()
-            .all(|c| c.suspension_velocity_m_s.abs() < 5e-5);
-        quiet = if still { quiet + 1 } else { 0 };
-        last = Some(o);
-        if i + 1 >= min_steps && quiet as f64 * dt >= 0.5 {
-            break;
-        }
-    }
-    let out = last.expect("settle ran");
+    let out = super::settle_until_still(&mut w, &road, settle_s)?;
     let (xf, xr) = axle_positions(cfg);
     // Whole-vehicle CoM from the bodies.
     let (mut m, mut mx, mut mz) = (0.0, 0.0, 0.0);
