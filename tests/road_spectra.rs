@@ -81,7 +81,7 @@ fn every_line_has_the_class_psd() {
         (Iso8608Class::C, 7),
         (Iso8608Class::D, 3),
     ] {
-        let s = Iso8608Surface::generate(class, seed, 4000.0, (0.01, 10.0), 4.0);
+        let s = Iso8608Surface::generate(class, seed, Some(4000.0), (0.01, 10.0), 4.0);
         let want = class.gd_n0_m3();
         for y in LINES_Y_M {
             let z = line(&s, y);
@@ -95,14 +95,23 @@ fn every_line_has_the_class_psd() {
             );
             // Band by band, up to the band's top: no power lost between lattice lines
             // (a linear blend alone would give (1 + ρ)/2 of it, 0.55 at 5–10 cycles/m).
-            for band in [(0.05, 0.2), (0.5, 1.0), (2.0, 4.0), (5.0, 9.5)] {
+            // The lowest band is near the tiles' length (200 m, two periods of 0.01
+            // cycles/m), where the cross-fade smears the PSD by ±0.0025 cycles/m and the
+            // estimate scatters most (about 8 % over 4 km): a wider bound there.
+            for (band, tol) in [
+                ((0.02, 0.05), 0.25),
+                ((0.05, 0.2), 0.15),
+                ((0.5, 1.0), 0.15),
+                ((2.0, 4.0), 0.15),
+                ((5.0, 9.5), 0.15),
+            ] {
                 let idx: Vec<usize> = (0..n.len())
                     .filter(|&k| n[k] >= band.0 && n[k] < band.1)
                     .collect();
                 let ratio = idx.iter().map(|&k| g[k]).sum::<f64>()
                     / idx.iter().map(|&k| class.psd_m3(n[k])).sum::<f64>();
                 assert!(
-                    (ratio - 1.0).abs() < 0.15,
+                    (ratio - 1.0).abs() < tol,
                     "{class:?} y = {y} band {band:?}: PSD / class {ratio:.3}"
                 );
             }
@@ -112,7 +121,7 @@ fn every_line_has_the_class_psd() {
 
 #[test]
 fn coherence_between_any_two_lines_follows_the_isotropic_model() {
-    let s = Iso8608Surface::generate(Iso8608Class::C, 11, 4000.0, (0.01, 10.0), 4.0);
+    let s = Iso8608Surface::generate(Iso8608Class::C, 11, Some(4000.0), (0.01, 10.0), 4.0);
     // Pairs: the two tracks of a 1.5 m car (on lattice lines and not), half-way points,
     // a quarter-car line and a track, 0.5 m between two mid-gap lines, 1.8 m.
     for (ya, yb) in [
@@ -151,9 +160,9 @@ fn coherence_between_any_two_lines_follows_the_isotropic_model() {
 
 #[test]
 fn same_seed_same_surface_other_seed_other_surface() {
-    let a = Iso8608Surface::generate(Iso8608Class::B, 5, 500.0, (0.01, 10.0), 4.0);
-    let b = Iso8608Surface::generate(Iso8608Class::B, 5, 500.0, (0.01, 10.0), 4.0);
-    let c = Iso8608Surface::generate(Iso8608Class::B, 6, 500.0, (0.01, 10.0), 4.0);
+    let a = Iso8608Surface::generate(Iso8608Class::B, 5, Some(500.0), (0.01, 10.0), 4.0);
+    let b = Iso8608Surface::generate(Iso8608Class::B, 5, Some(500.0), (0.01, 10.0), 4.0);
+    let c = Iso8608Surface::generate(Iso8608Class::B, 6, Some(500.0), (0.01, 10.0), 4.0);
     assert_eq!(line(&a, 0.3), line(&b, 0.3));
     assert_ne!(line(&a, 0.3), line(&c, 0.3));
 }

@@ -7,7 +7,7 @@
 //! kind = "iso8608"        # flat | sine | iso8608 | csv | crg | sections
 //! class = "B"
 //! seed = 1
-//! length_m = 2000.0
+//! # length_m = 2000.0    # optional: the surface repeats after it (default: never)
 //! [[obstacles]]
 //! start_m = 50.0
 //! shape = "half_sine"
@@ -55,9 +55,6 @@ fn default_track() -> f64 {
 fn default_lateral_period() -> f64 {
     4.0
 }
-fn default_length() -> f64 {
-    2000.0
-}
 
 #[derive(Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
@@ -70,8 +67,8 @@ enum RawSurface {
     Iso8608 {
         class: Iso8608Class,
         seed: u64,
-        #[serde(default = "default_length")]
-        length_m: f64,
+        #[serde(default)]
+        length_m: Option<f64>,
         #[serde(default = "default_band_min")]
         band_min_cycles_per_m: f64,
         #[serde(default = "default_band_max")]
@@ -372,26 +369,31 @@ fn surface(raw: RawSurface, path: &Path, depth: usize) -> Result<Surface, RoadEr
                     "above the 50 cycles/m Nyquist limit of the 1 cm grid",
                 ));
             }
-            let len = positive(path, "surface.length_m", length_m)?;
-            if len * period > 40_000.0 {
-                return Err(invalid(
+            let len = match length_m {
+                Some(l) => Some(crate::input::check_range(
                     path,
                     "surface.length_m",
-                    len,
+                    l,
+                    0.01,
+                    1.0e9,
+                    "length after which the surface repeats (leave it out for a surface that \
+                     never repeats)",
+                )?),
+                None => None,
+            };
+            let bytes = Iso8608Surface::cache_bytes(lo, period);
+            if bytes > 256.0e6 {
+                return Err(invalid(
+                    path,
+                    "surface.band_min_cycles_per_m",
+                    lo,
                     &format!(
-                        "length_m × lateral_period_m above 40 000 m² ({:.0} m²): the surface is \
-                         held in memory at 1 cm × 10 cm (10 km × 4 m takes 320 MB); it repeats \
-                         beyond its length anyway",
-                        len * period
+                        "with lateral_period_m = {period} m the surface's tiles ({:.0} m long, \
+                         two periods of band_min_cycles_per_m) would hold {:.0} MB, above 256 MB: \
+                         raise band_min_cycles_per_m or narrow lateral_period_m",
+                        Iso8608Surface::tile_length_for(lo),
+                        bytes / 1e6
                     ),
-                ));
-            }
-            if lo * len < 2.0 {
-                return Err(invalid(
-                    path,
-                    "surface.length_m",
-                    len,
-                    "too short to hold two periods of band_min_cycles_per_m",
                 ));
             }
             Surface::Iso8608(Box::new(Iso8608Surface::generate(

@@ -11,11 +11,11 @@
 //! periodic across y with period `W` (default 4 m): at each spatial frequency the
 //! lines' cross-spectral matrix `G_d(n)·ρ(n, d_jl)` (with `d_jl` the wrap-around distance)
 //! is circulant, so it is diagonalised by a lateral DFT whose eigenvalues are the DFT of
-//! `ρ` over the lattice; the surface is one inverse 2-D FFT of random-phase amplitudes
-//! `sqrt(2·G_d(n)·Δn·λ_m/M)`. Every lattice line then has the class PSD and every pair of
-//! lines closer than `W/2` the isotropic coherence (exact in expectation; eigenvalues that
-//! the wrap-around makes slightly negative are clipped and the rest rescaled to keep the
-//! line variance — `max_clipped_fraction` reports how much).
+//! `ρ` over the lattice; a tile of the surface is one inverse 2-D FFT of random-phase
+//! amplitudes `sqrt(2·G_d(n)·Δn·λ_m/M)`. Every lattice line then has the class
+//! PSD and every pair of lines closer than `W/2` the isotropic coherence (exact in
+//! expectation; eigenvalues that the wrap-around makes slightly negative are clipped and
+//! the rest rescaled to keep the line variance — `max_clipped_fraction` reports how much).
 //!
 //! Between lattice lines a linear blend alone would lose power where the lines are not
 //! coherent (at a mid-line `(1 + ρ)/2` of it: −45 % at 10 cycles/m). So each gap carries an
@@ -23,7 +23,20 @@
 //! `sqrt(2t(1−t))` at the fraction `t` across the gap: the blend's PSD
 //! `(1−t)² + t² + 2t(1−t)ρ` plus the fill's `2t(1−t)(1−ρ)` is exactly `G_d(n)` on every
 //! line, and the surface stays continuous. Along x the lattice is sampled every 1 cm and
-//! interpolated linearly; beyond its length it repeats. A query is O(1): six samples.
+//! interpolated linearly. A query is O(1): six samples.
+//!
+//! Along x the surface is built in tiles, lazily, where it is first queried, so that its
+//! cost and memory do not grow with the road's length. A tile is a periodic realisation two
+//! periods of the band's lowest frequency long (200 m at 0.01 cycles/m), drawn from its own
+//! random stream (`seed`, tile index). Tiles overlap by half and are cross-faded with
+//! `cos θ`/`sin θ` weights, `θ` from 0 to π/2 over the half: the variance is exactly the
+//! tiles', and two points `τ` apart keep the tile's covariance times `cos(πτ/L)` (`L` the
+//! tile length) while they share both tiles — the PSD smeared by ±1/(2L), 0.0025 cycles/m,
+//! which moves the class PSD by under 1 % above 0.05 cycles/m (tested in
+//! `tests/road_spectra.rs`). With a `length_m` the tiles repeat after it (rounded up to
+//! whole half-tiles, at least two); without, never. The overlap-add of windowed random
+//! tiles is the usual way to synthesise an unbounded stationary field in pieces; it is
+//! written here because no crate synthesises 2-D road surfaces.
 
 use std::sync::Arc;
 
@@ -112,12 +125,17 @@ pub fn isotropic_coherence(n_cycles_per_m: f64, separation_m: f64) -> f64 {
     }
 }
 
-/// A generated ISO 8608 surface (the samples are shared: cloning is cheap).
-#[derive(Debug, Clone)]
+/// A lazily synthesised ISO 8608 surface: tiles built as the roads' users reach them, kept
+/// in a small cache shared by every clone (cloning is cheap and shares the cache).
+///
+/// Memory does not grow with the road's length: at most [`TILE_CACHE`] tiles and
+/// [`SEGMENT_CACHE`] blended segments are held (about 40 MB at the default 4 m × 0.01
+/// cycles/m), plus two segments per querying thread.
+#[derive(Clone)]
 pub struct Iso8608Surface {
     /// Class.
     pub class: Iso8608Class,
-    /// Seed of the phases.
+    /// Seed of the tiles' random spectra.
     pub seed: u64,
     /// Spatial band, cycles/m.
     pub band_cycles_per_m: (f64, f64),
@@ -125,14 +143,74 @@ pub struct Iso8608Surface {
     pub lateral_period_m: f64,
     /// Largest fraction of a frequency's lateral spectrum clipped (negative eigenvalues).
     pub max_clipped_fraction: f64,
-    nx: usize,
+    /// Samples along x per hop (half a tile).
+    hop: usize,
+    inv_hop: f64,
+    /// Hops in one period along x, or `None`: the surface never repeats.
+    period_hops: Option<i64>,
     lines: usize,
-    /// `nx / lines`, for the periodic wrap without a division.
-    inv_nx: f64,
     inv_lines: f64,
-    /// Line-major: `lines` lattice lines then `lines` fill lines, each `nx` heights along
-    /// x, so that a tyre rolling along x reads neighbouring memory (three streams).
-    data: Arc<Vec<f32>>,
+    shared: Arc<Shared>,
+}
+
+impl std::fmt::Debug for Iso8608Surface {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Iso8608Surface")
+            .field("class", &self.class)
+            .field("seed", &self.seed)
+            .field("band_cycles_per_m", &self.band_cycles_per_m)
+            .field("lateral_period_m", &self.lateral_period_m)
+            .field("tile_length_m", &self.tile_length_m())
+            .field("period_m", &self.period_m())
+            .finish()
+    }
+}
+
+/// Tiles kept (each `2 × lines` rows of one tile length, f32).
+pub const TILE_CACHE: usize = 2;
+/// Blended segments kept (each `2 × lines` rows of one hop, f32).
+pub const SEGMENT_CACHE: usize = 4;
+
+/// What every tile is drawn from, and the cache of tiles and segments.
+struct Shared {
+    /// Identity of this surface (and its clones) in the threads' segment caches.
+    uid: u64,
+    /// First spectral bin of the band (bins `k_lo..k_lo + amp.len() / lines`).
+    k_lo: usize,
+    /// Per bin, per lateral mode: the coefficient's amplitude `sqrt(2·G_d(n)·Δn·λ_m/M)`.
+    amp: Vec<f64>,
+    /// Per bin: the fill line's amplitude `sqrt(2·G_d(n)·Δn·(1 − ρ(n, Δy)))`.
+    fill_amp: Vec<f64>,
+    /// `cos` and `sin` of `π i / (2·hop)`, `i = 0 … hop`: the tiles' cross-fade.
+    fade: Vec<(f32, f32)>,
+    along: Arc<dyn rustfft::Fft<f64>>,
+    across: Arc<dyn rustfft::Fft<f64>>,
+    cache: std::sync::Mutex<Cache>,
+}
+
+#[derive(Default)]
+struct Cache {
+    /// Most recently used last.
+    tiles: Vec<(i64, Arc<Vec<f32>>)>,
+    segments: Vec<(i64, Arc<Segment>)>,
+    /// The spectrum of the tile being built, kept for the next.
+    work: Vec<Complex<f64>>,
+}
+
+/// One hop of the blended surface: `2 × lines` rows (lattice lines, then fill lines) of
+/// `hop + 1` heights (the last one is the next segment's first, for interpolation).
+struct Segment {
+    stride: usize,
+    data: Vec<f32>,
+}
+
+static NEXT_UID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
+/// A thread's two most recent segments (surface uid, segment index).
+type Recent = [Option<(u64, i64, Arc<Segment>)>; 2];
+
+thread_local! {
+    static RECENT: std::cell::RefCell<Recent> = const { std::cell::RefCell::new([None, None]) };
 }
 
 impl Iso8608Surface {
@@ -141,36 +219,66 @@ impl Iso8608Surface {
     /// Lattice spacing across y, m.
     pub const DY_M: f64 = 0.1;
 
-    /// Generate a surface of (period) `length_m` along x and `lateral_period_m` across.
+    /// Length of a tile along x for the band's lowest frequency `band_min`: two of its
+    /// periods, rounded up to a size of small prime factors, m.
+    pub fn tile_length_for(band_min_cycles_per_m: f64) -> f64 {
+        2.0 * Self::hop_samples(band_min_cycles_per_m) as f64 * Self::DX_M
+    }
+
+    fn hop_samples(band_min: f64) -> usize {
+        let want = ((1.0 / (band_min * Self::DX_M)).ceil() as usize).max(64);
+        // The next number of the form 2^a·5^b (FFT-friendly; 10 000 at 0.01 cycles/m).
+        let mut best = usize::MAX;
+        let mut p5 = 1usize;
+        while p5 < 2 * want {
+            let mut v = p5;
+            while v < want {
+                v *= 2;
+            }
+            best = best.min(v);
+            p5 *= 5;
+        }
+        best
+    }
+
+    /// Bytes the surface holds at most (tiles and segments of the cache), for a check
+    /// before building one.
+    pub fn cache_bytes(band_min_cycles_per_m: f64, lateral_period_m: f64) -> f64 {
+        let hop = Self::hop_samples(band_min_cycles_per_m) as f64;
+        let lines = (lateral_period_m / Self::DY_M).round().max(4.0);
+        // f32 rows: tiles of 2·hop, segments of hop; the complex f64 spectrum of the tile
+        // being built (16 B per sample).
+        let rows = 2.0 * lines;
+        rows * (TILE_CACHE as f64 * 2.0 * hop * 4.0 + SEGMENT_CACHE as f64 * hop * 4.0)
+            + lines * 2.0 * hop * 16.0
+    }
+
+    /// A surface of class `class` from `seed`, over `band` cycles/m, with `lateral_period_m`
+    /// across; along x it repeats after `length_m` rounded up to whole hops (at least two)
+    /// or, with `None`, never. Nothing is synthesised until it is queried.
     pub fn generate(
         class: Iso8608Class,
         seed: u64,
-        length_m: f64,
+        length_m: Option<f64>,
         band: (f64, f64),
         lateral_period_m: f64,
     ) -> Self {
-        let dx = Self::DX_M;
-        let nx = ((length_m / dx).ceil() as usize).max(16);
+        let hop = Self::hop_samples(band.0);
+        let p = 2 * hop;
         let lines = ((lateral_period_m / Self::DY_M).round() as usize).max(4);
-        let period = nx as f64 * dx;
-        let dn = 1.0 / period;
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        // Lateral spectra: the lattice's (circulant coherence) and the fills' (white).
-        let lateral = FftPlanner::<f64>::new().plan_fft_forward(lines);
+        let period_hops = length_m.map(|l| ((l / (hop as f64 * Self::DX_M)).ceil() as i64).max(2));
+        let dn = 1.0 / (p as f64 * Self::DX_M);
+        let k_lo = ((band.0 / dn).ceil() as usize).max(1);
+        let k_hi = ((band.1 / dn).floor() as usize).min(p / 2 - 1);
+        let mut planner = FftPlanner::<f64>::new();
+        let lateral = planner.plan_fft_forward(lines);
         let mut row = vec![Complex::new(0.0, 0.0); lines];
         let mut max_clip: f64 = 0.0;
-        let mut lattice = vec![Complex::new(0.0, 0.0); nx * lines];
-        let mut fill = vec![Complex::new(0.0, 0.0); nx * lines];
-        let two_pi = 2.0 * std::f64::consts::PI;
-        for k in 1..nx / 2 {
+        let bins = (k_hi + 1).saturating_sub(k_lo);
+        let mut amp = Vec::with_capacity(bins * lines);
+        let mut fill_amp = Vec::with_capacity(bins);
+        for k in k_lo..k_lo + bins {
             let n = k as f64 * dn;
-            // Draw every phase for every bin so that the band does not shift the sequence.
-            let phases: Vec<(f64, f64)> = (0..lines)
-                .map(|_| (rng.random::<f64>() * two_pi, rng.random::<f64>() * two_pi))
-                .collect();
-            if n < band.0 || n > band.1 {
-                continue;
-            }
             for (j, r) in row.iter_mut().enumerate() {
                 let d = j.min(lines - j) as f64 * Self::DY_M;
                 *r = Complex::new(isotropic_coherence(n, d), 0.0);
@@ -181,67 +289,205 @@ impl Iso8608Surface {
             let kept = total + clipped;
             max_clip = max_clip.max(clipped / kept);
             let a = (2.0 * class.psd_m3(n) * dn).sqrt();
-            let fill_a = a * (1.0 - isotropic_coherence(n, Self::DY_M)).max(0.0).sqrt();
-            for m in 0..lines {
-                // Rescale so that the eigenvalues still sum to `lines` (unit line variance).
-                let lam = row[m].re.max(0.0) * lines as f64 / kept;
-                let (phi, psi) = phases[m];
-                lattice[k * lines + m] = Complex::from_polar(a * (lam / lines as f64).sqrt(), phi);
-                fill[k * lines + m] =
-                    Complex::from_polar(fill_a * (1.0 / lines as f64).sqrt(), psi);
+            for r in &row {
+                // Rescaled so that the eigenvalues still sum to `lines` (unit line variance).
+                let lam = r.re.max(0.0) * lines as f64 / kept;
+                amp.push(a * (lam / lines as f64).sqrt());
             }
+            fill_amp.push(a * (1.0 - isotropic_coherence(n, Self::DY_M)).max(0.0).sqrt());
         }
-        let lattice = Self::synthesise(lattice, nx, lines);
-        let fill = Self::synthesise(fill, nx, lines);
-        let data: Vec<f32> = lattice.iter().chain(&fill).map(|&z| z as f32).collect();
+        let fade = (0..=hop)
+            .map(|i| {
+                let (s, c) = (0.5 * std::f64::consts::PI * i as f64 / hop as f64).sin_cos();
+                (c as f32, s as f32)
+            })
+            .collect();
         Self {
             class,
             seed,
             band_cycles_per_m: band,
             lateral_period_m: lines as f64 * Self::DY_M,
             max_clipped_fraction: max_clip,
-            nx,
+            hop,
+            inv_hop: 1.0 / hop as f64,
+            period_hops,
             lines,
-            inv_nx: 1.0 / nx as f64,
             inv_lines: 1.0 / lines as f64,
-            data: Arc::new(data),
+            shared: Arc::new(Shared {
+                uid: NEXT_UID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+                k_lo,
+                amp,
+                fill_amp,
+                fade,
+                along: planner.plan_fft_inverse(p),
+                across: planner.plan_fft_inverse(lines),
+                cache: std::sync::Mutex::new(Cache::default()),
+            }),
         }
     }
 
-    /// Inverse 2-D DFT of an x-major `[nx][lines]` spectrum; the real part, line-major
-    /// (`[lines][nx]`).
-    fn synthesise(mut spec: Vec<Complex<f64>>, nx: usize, lines: usize) -> Vec<f64> {
-        let mut planner = FftPlanner::new();
-        // Across: `lines`-point transforms of each contiguous row.
-        planner.plan_fft_inverse(lines).process(&mut spec);
-        // Along: transpose to line-major, `nx`-point transforms, back to x-major.
-        let mut t = vec![Complex::new(0.0, 0.0); nx * lines];
-        for i in 0..nx {
-            for j in 0..lines {
-                t[j * nx + i] = spec[i * lines + j];
+    /// Length of one tile along x, m (two periods of the band's lowest frequency).
+    pub fn tile_length_m(&self) -> f64 {
+        2.0 * self.hop as f64 * Self::DX_M
+    }
+
+    /// Period along x, m (`None`: the surface never repeats).
+    pub fn period_m(&self) -> Option<f64> {
+        self.period_hops
+            .map(|h| h as f64 * self.hop as f64 * Self::DX_M)
+    }
+
+    /// Number of samples along x in one period (one tile if the surface never repeats).
+    pub fn samples_x(&self) -> usize {
+        self.period_hops.map_or(2, |h| h as usize) * self.hop
+    }
+
+    /// Tile `t` (reduced to the period): `2 × lines` rows of `2·hop` heights from
+    /// `(t − 1)·hop` to `(t + 1)·hop`, one periodic realisation drawn from its own random
+    /// stream. Each row is the lattice line's (real part) and the fill line's (imaginary
+    /// part) inverse DFT of random-phase spectral coefficients.
+    fn build_tile(&self, t: i64, work: &mut Vec<Complex<f64>>) -> Vec<f32> {
+        let sh = &self.shared;
+        let (lines, p) = (self.lines, 2 * self.hop);
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        rng.set_stream(t as u64);
+        // Random phase, fixed amplitude (the harmonic-sum synthesis of ISO 8608 Annex C and
+        // Cebon 1999): the field's covariance is exact and its PSD estimates scatter less
+        // than a Gaussian-amplitude field's.
+        // A uniformly random unit phasor, by rejection from the square onto the disc (no
+        // trigonometry; 4/π draws of a pair on average), times `a`.
+        let phase = |rng: &mut ChaCha8Rng, a: f64| loop {
+            let (x, y) = (
+                2.0 * rng.random::<f64>() - 1.0,
+                2.0 * rng.random::<f64>() - 1.0,
+            );
+            let r2 = x * x + y * y;
+            if r2 <= 1.0 && r2 > 1e-12 {
+                let s = a / r2.sqrt();
+                break Complex::new(x * s, y * s);
+            }
+        };
+        // The spectrum's storage is kept between tiles (no fresh pages to fault in).
+        work.clear();
+        work.resize(lines * p, Complex::new(0.0, 0.0));
+        let spec = work;
+        let mut row = vec![Complex::new(0.0, 0.0); lines];
+        let i = Complex::new(0.0, 1.0);
+        for (b, fill) in sh.fill_amp.iter().enumerate() {
+            let k = sh.k_lo + b;
+            for (m, r) in row.iter_mut().enumerate() {
+                *r = phase(&mut rng, sh.amp[b * lines + m]);
+            }
+            // Lateral modes → each lattice line's coefficient at this bin.
+            sh.across.process(&mut row);
+            for (j, &c) in row.iter().enumerate() {
+                let d = phase(&mut rng, *fill);
+                // Two real lines in one complex transform: X[k] = (c + i·d)/2 and
+                // X[p − k] = (c̄ + i·d̄)/2 give Re = lattice line, Im = fill line.
+                spec[j * p + k] = (c + i * d) * 0.5;
+                spec[j * p + p - k] = (c.conj() + i * d.conj()) * 0.5;
             }
         }
-        drop(spec);
-        planner.plan_fft_inverse(nx).process(&mut t);
-        t.iter().map(|c| c.re).collect()
+        let mut scratch = vec![Complex::new(0.0, 0.0); sh.along.get_inplace_scratch_len()];
+        sh.along.process_with_scratch(spec, &mut scratch);
+        let mut out = vec![0.0f32; 2 * lines * p];
+        let (lattice, fill) = out.split_at_mut(lines * p);
+        for ((z, l), f) in spec.iter().zip(lattice.iter_mut()).zip(fill.iter_mut()) {
+            *l = z.re as f32;
+            *f = z.im as f32;
+        }
+        out
     }
 
-    /// Number of samples along x (the period is this times [`Self::DX_M`]).
-    pub fn samples_x(&self) -> usize {
-        self.nx
+    /// Index of a tile or segment reduced to the period.
+    #[inline]
+    fn reduce(&self, s: i64) -> i64 {
+        match self.period_hops {
+            Some(n) => s.rem_euclid(n),
+            None => s,
+        }
+    }
+
+    /// Segment `s` (from `s·hop` to `(s + 1)·hop`), from the shared cache or built from its
+    /// two tiles: `cos θ · tile_s + sin θ · tile_{s+1}`, `θ = π/2 · (x − s·hop)/hop`. The
+    /// tiles are independent, so the variance is the tiles' (`cos² + sin² = 1`), and a
+    /// pair of points `τ` apart within a segment keeps the covariance `cos(πτ/2L)` of the
+    /// tile's (`L` the tile length): the PSD smeared by ±1/(2L), 0.0025 cycles/m at the
+    /// default band.
+    fn segment(&self, s: i64) -> Arc<Segment> {
+        let sh = &self.shared;
+        let mut cache = sh.cache.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(pos) = cache.segments.iter().position(|(i, _)| *i == s) {
+            let e = cache.segments.remove(pos);
+            let seg = e.1.clone();
+            cache.segments.push(e);
+            return seg;
+        }
+        let tile = |t: i64, cache: &mut Cache| {
+            let t = self.reduce(t);
+            if let Some(pos) = cache.tiles.iter().position(|(i, _)| *i == t) {
+                let e = cache.tiles.remove(pos);
+                let tile = e.1.clone();
+                cache.tiles.push(e);
+                return tile;
+            }
+            let tile = Arc::new(self.build_tile(t, &mut cache.work));
+            if cache.tiles.len() >= TILE_CACHE {
+                cache.tiles.remove(0);
+            }
+            cache.tiles.push((t, tile.clone()));
+            tile
+        };
+        let a = tile(s, &mut cache);
+        let b = tile(s + 1, &mut cache);
+        let (hop, p, stride) = (self.hop, 2 * self.hop, self.hop + 1);
+        let mut data = Vec::with_capacity(2 * self.lines * stride);
+        for r in 0..2 * self.lines {
+            let (ra, rb) = (&a[r * p..(r + 1) * p], &b[r * p..(r + 1) * p]);
+            data.extend(sh.fade.iter().enumerate().map(|(i, &(c, sn))| {
+                // Tile s covers this segment with its second half, tile s + 1 with its
+                // first; at i = hop tile s's index wraps to 0 (its weight is 0 there).
+                c * ra[(hop + i) % p] + sn * rb[i]
+            }));
+        }
+        let seg = Arc::new(Segment { stride, data });
+        if cache.segments.len() >= SEGMENT_CACHE {
+            cache.segments.remove(0);
+        }
+        cache.segments.push((s, seg.clone()));
+        seg
+    }
+
+    /// `f` on segment `s` (reduced), through the thread's two most recent segments.
+    #[inline]
+    fn with_segment<R>(&self, s: i64, f: impl FnOnce(&Segment) -> R) -> R {
+        let uid = self.shared.uid;
+        RECENT.with_borrow_mut(|recent| {
+            for e in recent.iter().flatten() {
+                if e.0 == uid && e.1 == s {
+                    return f(&e.2);
+                }
+            }
+            let seg = self.segment(s);
+            recent.swap(0, 1);
+            recent[0] = Some((uid, s, seg));
+            f(&recent[0].as_ref().expect("just stored").2)
+        })
     }
 
     /// Height at (x, y), m.
     #[inline]
     pub fn height_m(&self, x: f64, y: f64) -> f64 {
-        let u = wrap(x * (1.0 / Self::DX_M), self.nx as f64, self.inv_nx);
+        let u = x * (1.0 / Self::DX_M);
         let w = wrap(y * (1.0 / Self::DY_M), self.lines as f64, self.inv_lines);
-        self.at_grid(u, w)
+        let s = floor_i64(u * self.inv_hop);
+        let local = u - s as f64 * self.hop as f64;
+        self.with_segment(self.reduce(s), |seg| self.at_grid(seg, local, w))
     }
 
     /// Heights at `s_k = k·ds` along the line `origin + s·dir`, for `k = k0, k0 + 1, …`
-    /// (one per element of `out`), m: [`Self::height_m`] at each, walking the grid from the
-    /// first sample instead of locating each one afresh.
+    /// (one per element of `out`), m: [`Self::height_m`] at each, one segment look-up per
+    /// run of samples in the same segment.
     pub fn heights_along(
         &self,
         origin: [f64; 2],
@@ -250,72 +496,61 @@ impl Iso8608Surface {
         ds_m: f64,
         out: &mut [f64],
     ) {
-        let (nx, nl) = (self.nx as f64, self.lines as f64);
-        let du = ds_m * dir[0] * (1.0 / Self::DX_M);
-        let dw = ds_m * dir[1] * (1.0 / Self::DY_M);
-        let span = out.len() as f64;
-        if span * du.abs() >= 0.5 * nx || span * dw.abs() >= 0.5 * nl {
-            // A run longer than half the period (a tiny surface): locate each sample.
-            let n = out.len();
-            for (z, (x, y)) in out
-                .iter_mut()
-                .zip(super::points_along(origin, dir, k0, ds_m, n))
-            {
-                *z = self.height_m(x, y);
-            }
-            return;
-        }
-        let s0 = k0 as f64 * ds_m;
-        let u0 = wrap(
-            (origin[0] + s0 * dir[0]) * (1.0 / Self::DX_M),
-            nx,
-            self.inv_nx,
-        );
-        let w0 = wrap(
-            (origin[1] + s0 * dir[1]) * (1.0 / Self::DY_M),
-            nl,
-            self.inv_lines,
-        );
-        for (i, z) in out.iter_mut().enumerate() {
-            // Within half a period of the first sample: one wrap at most.
-            let mut u = u0 + i as f64 * du;
-            if u >= nx {
-                u -= nx;
-            } else if u < 0.0 {
-                u += nx;
-            }
-            let mut w = w0 + i as f64 * dw;
-            if w >= nl {
-                w -= nl;
-            } else if w < 0.0 {
-                w += nl;
-            }
-            *z = self.at_grid(u, w);
+        let nl = self.lines as f64;
+        let hop = self.hop as f64;
+        let mut i = 0;
+        let n = out.len();
+        let point = |i: usize| {
+            let sk = (k0 + i as i64) as f64 * ds_m;
+            let u = (origin[0] + sk * dir[0]) * (1.0 / Self::DX_M);
+            let w = (origin[1] + sk * dir[1]) * (1.0 / Self::DY_M);
+            let s = floor_i64(u * self.inv_hop);
+            (s, u - s as f64 * hop, wrap(w, nl, self.inv_lines))
+        };
+        while i < n {
+            let (s, local, w) = point(i);
+            self.with_segment(self.reduce(s), |seg| {
+                out[i] = self.at_grid(seg, local, w);
+                i += 1;
+                while i < n {
+                    let (s1, local, w) = point(i);
+                    if s1 != s {
+                        break;
+                    }
+                    out[i] = self.at_grid(seg, local, w);
+                    i += 1;
+                }
+            });
         }
     }
 
-    /// Height at grid coordinates `u = x/Δx ∈ [0, nx)`, `w = y/Δy ∈ [0, lines)`, m:
-    /// linear along x; across y, linear between the two lattice lines plus the fill line's
-    /// share `√(2t(1−t))` (the variance deficit of the linear blend made up). Inlined
-    /// into the walk, so that the square roots of successive samples overlap.
+    /// Height at `local = x/Δx − s·hop ∈ [0, hop)` within a segment and `w = y/Δy ∈ [0,
+    /// lines)`, m: linear along x; across y, linear between the two lattice lines plus the
+    /// fill line's share `√(2t(1−t))` (the variance deficit of the linear blend made up).
     #[inline(always)]
-    fn at_grid(&self, u: f64, w: f64) -> f64 {
-        let i0 = (u as usize).min(self.nx - 1);
-        let s = u - i0 as f64;
-        let i1 = if i0 + 1 == self.nx { 0 } else { i0 + 1 };
+    fn at_grid(&self, seg: &Segment, local: f64, w: f64) -> f64 {
+        let i0 = (local.max(0.0) as usize).min(self.hop - 1);
+        let s = local - i0 as f64;
         let j0 = (w as usize).min(self.lines - 1);
         let t = w - j0 as f64;
         let j1 = if j0 + 1 == self.lines { 0 } else { j0 + 1 };
-        let n = self.nx;
-        let d = &self.data;
+        let n = seg.stride;
+        let d = &seg.data;
         let (l0, l1, f0) = (j0 * n, j1 * n, (self.lines + j0) * n);
         let gap = (2.0 * t * (1.0 - t)).sqrt();
         let at = |i: usize| {
             (1.0 - t) * f64::from(d[l0 + i]) + t * f64::from(d[l1 + i]) + gap * f64::from(d[f0 + i])
         };
         let a = at(i0);
-        a + s * (at(i1) - a)
+        a + s * (at(i0 + 1) - a)
     }
+}
+
+/// `floor(v)` as an integer, by truncation (see [`wrap`]).
+#[inline]
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v { t - 1 } else { t }
 }
 
 /// `v` wrapped into `[0, n)` (`inv_n = 1/n`): a periodic grid coordinate. Floor by
@@ -370,7 +605,7 @@ mod tests {
     /// period's seam in x and the lattice's in y, in both directions.
     #[test]
     fn heights_along_a_line_match_single_queries() {
-        let s = Iso8608Surface::generate(Iso8608Class::C, 5, 20.0, (0.01, 10.0), 2.0);
+        let s = Iso8608Surface::generate(Iso8608Class::C, 5, Some(20.0), (0.01, 10.0), 2.0);
         let mut out = [0.0; 97];
         for (origin, dir, k0) in [
             ([19.7, 0.93], [0.999_f64.sqrt(), 0.001_f64.sqrt()], -40),
@@ -394,12 +629,66 @@ mod tests {
 
     #[test]
     fn surface_is_continuous_and_periodic() {
-        let s = Iso8608Surface::generate(Iso8608Class::C, 3, 50.0, (0.01, 10.0), 4.0);
+        let s = Iso8608Surface::generate(Iso8608Class::C, 3, Some(50.0), (0.01, 10.0), 4.0);
         // Across a lattice line and a gap the height changes by little over 1 mm.
         for &(x, y) in &[(3.21, 0.1), (7.0, 0.25), (12.345, -1.0)] {
             let dz = (s.height_m(x, y + 1e-4) - s.height_m(x, y - 1e-4)).abs();
             assert!(dz < 2e-4, "jump {dz} at ({x}, {y})");
         }
-        assert!((s.height_m(1.234, 0.37) - s.height_m(51.234, 4.37)).abs() < 1e-6);
+        // 50 m rounds up to two half-tiles of 100 m: the period is 200 m.
+        let period = s.period_m().expect("a length was given");
+        assert!((period - 200.0).abs() < 1e-9, "{period}");
+        assert!((s.height_m(1.234, 0.37) - s.height_m(1.234 + period, 4.37)).abs() < 1e-6);
+        assert!((s.height_m(-7.5, 0.37) - s.height_m(-7.5 + 3.0 * period, 0.37)).abs() < 1e-6);
+    }
+
+    /// At the seams between segments (every half-tile) the cross-fade is continuous: the
+    /// step across a seam is no larger than between any two neighbouring samples.
+    #[test]
+    fn seams_between_tiles_are_continuous() {
+        let s = Iso8608Surface::generate(Iso8608Class::D, 9, None, (0.01, 10.0), 4.0);
+        let hop_m = 0.5 * s.tile_length_m();
+        let mut worst_step: f64 = 0.0;
+        for i in 0..20_000 {
+            let x = 37.0 + i as f64 * Iso8608Surface::DX_M;
+            worst_step = worst_step.max((s.height_m(x + 0.01, 0.3) - s.height_m(x, 0.3)).abs());
+        }
+        for seam in -2..6 {
+            let x = seam as f64 * hop_m;
+            let step = (s.height_m(x + 1e-6, 0.3) - s.height_m(x - 1e-6, 0.3)).abs();
+            assert!(step < 1e-5, "seam at {x} m: step {step}");
+            let across = (s.height_m(x + 0.005, 0.3) - s.height_m(x - 0.005, 0.3)).abs();
+            assert!(
+                across <= 2.0 * worst_step,
+                "seam at {x} m: {across} vs {worst_step}"
+            );
+        }
+    }
+
+    /// The surface is a function of its parameters only: the same heights whatever order
+    /// the tiles are built in, whichever thread asks, and in a fresh surface whose cache
+    /// has seen nothing.
+    #[test]
+    fn heights_do_not_depend_on_the_order_of_queries() {
+        let xs: Vec<f64> = (0..400).map(|i| -150.0 + 2.37 * i as f64).collect();
+        let forward = Iso8608Surface::generate(Iso8608Class::B, 4, None, (0.01, 10.0), 4.0);
+        let a: Vec<f64> = xs.iter().map(|&x| forward.height_m(x, -0.6)).collect();
+        let backward = Iso8608Surface::generate(Iso8608Class::B, 4, None, (0.01, 10.0), 4.0);
+        let mut b: Vec<f64> = xs
+            .iter()
+            .rev()
+            .map(|&x| backward.height_m(x, -0.6))
+            .collect();
+        b.reverse();
+        assert_eq!(a, b);
+        let shared = forward.clone();
+        let c = std::thread::spawn(move || {
+            xs.iter()
+                .map(|&x| shared.height_m(x, -0.6))
+                .collect::<Vec<f64>>()
+        })
+        .join()
+        .expect("thread");
+        assert_eq!(a, c);
     }
 }
