@@ -62,10 +62,12 @@ pub struct TabulatedVsa {
     t_fine_c: f64,
     k_fine: f64,
     nt: usize,
-    /// Per temperature node, `[stroke][phi][speed]` flattened (stroke 0 = rebound, 1 =
-    /// compression): the hydraulic force magnitude and the cavitation drop. Built on first
-    /// use, so that a run only pays for the temperatures its oil reaches.
-    nodes: Vec<OnceLock<Box<[[f64; 2]]>>>,
+    /// Rows `[temperature node][stroke][phi]` (stroke 0 = rebound, 1 = compression), each
+    /// the hydraulic force magnitude and the cavitation drop at every speed node. A row is
+    /// built on first use, so that a run only pays for the temperatures its oil reaches and
+    /// the open fractions its pistons cross (a comfort run inside the grooves reads a few
+    /// rows of the 162 per temperature).
+    rows: Vec<OnceLock<Box<[[f64; 2]]>>>,
     /// Gauge gas pressure over the travel, [`GAS_POINTS`] nodes, linear: the polytropic
     /// power law costs more than the rest of a lookup.
     gas_pa: Vec<f64>,
@@ -116,7 +118,7 @@ impl TabulatedVsa {
         let gas_pa = (0..GAS_POINTS)
             .map(|i| g.pressure_at_charge_temperature_abs_pa(lo_x + i as f64 * gas_dx_m, a_g))
             .collect();
-        let t = Self {
+        Self {
             gas_pa,
             gas_x0_m: lo_x,
             gas_dx_m,
@@ -129,14 +131,10 @@ impl TabulatedVsa {
             t_fine_c,
             k_fine,
             nt,
-            nodes: (0..nt).map(|_| OnceLock::new()).collect(),
-        };
-        // The start temperature's neighbours are built now, not in the first step.
-        let own_k = t.coordinate(own).floor() as usize;
-        for k in own_k..(own_k + 2).min(t.nt) {
-            t.node(k);
+            rows: (0..nt * 2 * grid.open_fraction_points)
+                .map(|_| OnceLock::new())
+                .collect(),
         }
-        t
     }
 
     /// Temperature of node `k`, °C.
@@ -160,24 +158,23 @@ impl TabulatedVsa {
         .clamp(0.0, (self.nt - 1) as f64)
     }
 
-    /// The data of temperature node `k`, built on first use.
+    /// Row `(k, stroke, ip)`: temperature node `k`, stroke (0 rebound, 1 compression), open
+    /// fraction node `ip`, at every speed node; built on first use.
     #[inline]
-    fn node(&self, k: usize) -> &[[f64; 2]] {
-        self.nodes[k].get_or_init(|| {
-            let (n, np) = (self.grid.speed_intervals, self.grid.open_fraction_points);
+    fn row(&self, k: usize, stroke: usize, ip: usize) -> &[[f64; 2]] {
+        let np = self.grid.open_fraction_points;
+        self.rows[(k * 2 + stroke) * np + ip].get_or_init(|| {
             let oil = self.exact.oil_at(self.node_c(k));
             let p_gas = self.exact.params().gas.charge_pressure_pa;
-            let mut data = Vec::with_capacity(2 * np * (n + 1));
-            for sign in [1.0, -1.0] {
-                for ip in 0..np {
-                    let phi = ip as f64 / (np - 1) as f64;
-                    for &s in &self.speeds {
-                        let sol = self.exact.solve(phi, p_gas, sign * s, &oil);
-                        data.push([sign * sol.hydraulic_force_n, sol.cavitation_drop_pa]);
-                    }
-                }
-            }
-            data.into_boxed_slice()
+            let sign = if stroke == 0 { 1.0 } else { -1.0 };
+            let phi = ip as f64 / (np - 1) as f64;
+            self.speeds
+                .iter()
+                .map(|&s| {
+                    let sol = self.exact.solve(phi, p_gas, sign * s, &oil);
+                    [sign * sol.hydraulic_force_n, sol.cavitation_drop_pa]
+                })
+                .collect()
         })
     }
 
@@ -216,10 +213,9 @@ impl TabulatedVsa {
         let k = (tu as usize).min(self.nt.saturating_sub(2));
         let wt = if self.nt > 1 { tu - k as f64 } else { 0.0 };
         let plane = |kk: usize| {
-            let data = self.node(kk);
             let row = |jj: usize| {
-                let base = (stroke * np + jj) * (n + 1) + i;
-                let (a, b) = (data[base], data[base + 1]);
+                let data = self.row(kk, stroke, jj);
+                let (a, b) = (data[i], data[i + 1]);
                 [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
             };
             let (r0, r1) = (row(j), row(j + 1));
