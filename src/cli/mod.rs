@@ -2,6 +2,7 @@
 //! subcommand that resolves them into a validated run and executes it.
 
 pub mod compare;
+mod converge;
 mod dyno;
 mod kc;
 mod metrics;
@@ -54,6 +55,9 @@ enum Command {
     /// then the sine with dwell series).
     #[command(subcommand)]
     Procedure(procedure::ProcedureCommand),
+    /// Step convergence: scenarios' headline KPIs against the integration step, tabulated
+    /// and plotted, with the largest step whose KPIs stay within tolerance.
+    Converge(converge::ConvergeArgs),
 }
 
 /// Parse the command line and run it.
@@ -84,6 +88,7 @@ fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::Metrics(c) => metrics::run(&c),
         Command::Tire(c) => tire::run(&c),
         Command::Procedure(c) => procedure::run(&c),
+        Command::Converge(a) => converge::run_cmd(&a),
     }
 }
 

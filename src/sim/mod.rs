@@ -2,6 +2,7 @@
 //! observers that receive every sample (CSV writer, metrics, telemetry), after argmin's
 //! observer pattern: the physics knows nothing of what watches it.
 
+pub mod converge;
 pub mod guard;
 mod record;
 pub mod report;
@@ -782,6 +783,36 @@ pub fn run(
     })
 }
 
+/// Steps between two samples written at `rate_hz` by a run stepping every `dt_s`: the
+/// rate is honoured exactly or refused (a sample is a step's state, not an interpolation),
+/// with the nearest rates the step can give.
+pub fn decimation(rate_hz: f64, dt_s: f64) -> Result<usize, String> {
+    let steps = 1.0 / (rate_hz * dt_s);
+    let k = steps.round();
+    if k >= 1.0 && (steps - k).abs() <= 1e-6 * k {
+        return Ok(k as usize);
+    }
+    let step_rate = 1.0 / dt_s;
+    let near: Vec<String> = [steps.floor(), steps.ceil()]
+        .iter()
+        .filter(|k| **k >= 1.0)
+        .map(|k| format!("{} Hz", fmt_rate(step_rate / k)))
+        .collect();
+    Err(format!(
+        "samples are written every whole number of steps: at the step rate {} Hz (dt_s = {} \
+         ms) the nearest rates are {}; or choose a step whose rate {} Hz divides",
+        fmt_rate(step_rate),
+        dt_s * 1e3,
+        near.join(" and "),
+        fmt_rate(rate_hz)
+    ))
+}
+
+fn fmt_rate(hz: f64) -> String {
+    let r = (hz * 1e3).round() / 1e3;
+    format!("{r}")
+}
+
 /// CSV column names of a run's time series.
 pub fn columns(corners: &[CornerId]) -> Vec<String> {
     let mut c: Vec<String> = [
@@ -904,7 +935,7 @@ pub struct CsvObserver {
 }
 
 impl CsvObserver {
-    /// Write to `path` at `rate_hz` (every step if the rate exceeds the step rate).
+    /// Write to `path` at exactly `rate_hz`, which must divide the step rate ([`decimation`]).
     pub fn new(path: &Path, rate_hz: f64, dt_s: f64) -> anyhow::Result<Self> {
         let staged = crate::output::Staged::new(path);
         let file = std::fs::File::create(staged.tmp_path())
@@ -912,7 +943,8 @@ impl CsvObserver {
         Ok(Self {
             writer: std::io::BufWriter::with_capacity(1 << 16, file),
             staged,
-            every: ((1.0 / (rate_hz * dt_s)).round() as usize).max(1),
+            every: decimation(rate_hz, dt_s)
+                .map_err(|why| anyhow::anyhow!("time series at {rate_hz} Hz: {why}"))?,
             count: 0,
             values: Vec::new(),
             line: Vec::new(),
