@@ -235,7 +235,8 @@ fn the_guard_stops_a_run_whose_state_is_implausible() {
 #[test]
 fn meaningless_metrics_are_null_with_a_reason() {
     let sc = Scenario::load(
-        &root().join("scenarios/comfort_iso_b_60kph.toml"),
+        // Straight ahead without a driver's steering (the comfort runs hold their lane).
+        &root().join("scenarios/speed_bump_30kph.toml"),
         &["duration_s=2".into(), "settle_s=0.5".into()],
     )
     .unwrap();

@@ -280,6 +280,16 @@ impl Path {
         Self::new(name, pts)
     }
 
+    /// A straight lane along +x at y = 0, from 50 m behind the start to 100 km ahead, a
+    /// point every metre (the driver of a ride test holding the car in its lane: without
+    /// one, a rough road random-walks the heading, and a 10 min run ends 385 m to the side).
+    pub fn straight() -> Self {
+        Self::new(
+            "straight",
+            (-50..=100_000).map(|x| (f64::from(x), 0.0)).collect(),
+        )
+    }
+
     /// Closest point: (index of segment start, lateral deviation to the left of the path, m).
     pub fn nearest(&self, x: f64, y: f64, hint: usize) -> (usize, f64) {
         let lo = hint.saturating_sub(40);

@@ -263,6 +263,7 @@ impl SteeringSpec {
                 path: match path.as_str() {
                     "iso3888_1" => DrivePath::iso3888_1(),
                     "iso3888_2" => DrivePath::iso3888_2(width_m),
+                    "straight" => DrivePath::straight(),
                     // 5 km of circle: longer than any run's reach at its top speed.
                     "circle" => DrivePath::circle(*approach_m, *corner_radius_m, 5000.0),
                     _ => DrivePath::corner_90(*approach_m, *corner_radius_m),
@@ -478,6 +479,7 @@ impl Scenario {
             1.0 / dt + 1e-9,
             "the time series cannot be written faster than the step rate 1/dt_s",
         )?;
+        super::decimation(csv_rate, dt).map_err(|why| bad("csv_rate_hz", csv_rate, &why))?;
         let kph = |key: &str, v: f64| {
             range(
                 key,
@@ -726,12 +728,15 @@ impl Scenario {
                         });
                     }
                 };
-                if !["iso3888_1", "iso3888_2", "corner_90", "circle"].contains(&p.as_str()) {
+                if !["iso3888_1", "iso3888_2", "corner_90", "circle", "straight"]
+                    .contains(&p.as_str())
+                {
                     return Err(ScenarioError::Invalid {
                         path: path.to_path_buf(),
                         key: "steering.path".into(),
                         value: format!("\"{p}\""),
-                        reason: "expected iso3888_1, iso3888_2, corner_90 or circle".into(),
+                        reason: "expected iso3888_1, iso3888_2, corner_90, circle or straight"
+                            .into(),
                     });
                 }
                 if p != "corner_90" && p != "circle" {
