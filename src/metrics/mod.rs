@@ -223,7 +223,7 @@ pub fn peak_abs(x: &[f64]) -> f64 {
 pub struct StepResponse {
     /// Steady-state value.
     pub steady: f64,
-    /// Time from t0 to 90 % of the steady value, s.
+    /// Time from t0 to 90 % of the steady value (the crossing interpolated between samples), s.
     pub response_time_s: f64,
     /// Time from t0 to the first peak, s (NaN without one).
     pub peak_response_time_s: f64,
@@ -246,11 +246,20 @@ pub fn step_response(t: &[f64], r: &[f64], t0_s: f64) -> StepResponse {
     let steady = mean(&last);
     let sign = steady.signum();
     let signed: Vec<f64> = r.iter().map(|v| v * sign).collect();
-    let resp = t
-        .iter()
-        .zip(&signed)
-        .find(|(ti, v)| **ti >= t0_s && **v >= 0.9 * steady.abs())
-        .map_or(f64::NAN, |(ti, _)| ti - t0_s);
+    // The crossing of 90 %, interpolated linearly between the samples either side (so that
+    // the time does not move by a sample interval with the step).
+    let level = 0.9 * steady.abs();
+    let resp = (0..t.len())
+        .find(|&i| t[i] >= t0_s && signed[i] >= level)
+        .map_or(f64::NAN, |i| {
+            let crossing = if i > 0 && t[i - 1] >= t0_s && signed[i] > signed[i - 1] {
+                let f = (level - signed[i - 1]) / (signed[i] - signed[i - 1]);
+                t[i - 1] + f * (t[i] - t[i - 1])
+            } else {
+                t[i]
+            };
+            crossing - t0_s
+        });
     let peak = first_local_peak(t, &signed, t0_s, t_end, STEP_PEAK_HALF_WINDOW_S);
     StepResponse {
         steady,
