@@ -42,7 +42,15 @@ impl TelemetryArgs {
     pub fn every(&self, dt_s: f64) -> anyhow::Result<usize> {
         match self.rrd_rate_hz {
             None => Ok(1),
-            Some(r) if r.is_finite() && r > 0.0 => Ok(((1.0 / (r * dt_s)).round() as usize).max(1)),
+            Some(r) if r.is_finite() && r > 0.0 && r <= 1.0 / dt_s + 1e-9 => {
+                crate::sim::decimation(r, dt_s)
+                    .map_err(|why| anyhow::anyhow!("--rrd-rate-hz {r}: {why}"))
+            }
+            Some(r) if r.is_finite() && r > 0.0 => anyhow::bail!(
+                "--rrd-rate-hz {r}: above the step rate {} Hz (dt_s = {} ms); a recording holds at most every step",
+                1.0 / dt_s,
+                dt_s * 1e3
+            ),
             Some(r) => anyhow::bail!("--rrd-rate-hz {r}: not a positive number"),
         }
     }
