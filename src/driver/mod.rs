@@ -296,6 +296,11 @@ impl Path {
         let hi = (hint + 400).min(self.points.len() - 1);
         let mut best = (lo, f64::INFINITY, 0.0);
         for i in lo..hi {
+            // Past 25 m of arc beyond the closest so far the path does not come back (a car
+            // moves centimetres per step): stop there instead of at 400 segments.
+            if self.s_m[i] > self.s_m[best.0] + 25.0 && best.1.is_finite() {
+                break;
+            }
             let (a, b) = (self.points[i], self.points[i + 1]);
             let (dx, dy) = (b.0 - a.0, b.1 - a.1);
             let l2 = dx * dx + dy * dy;

@@ -444,11 +444,17 @@ impl Iso8608Surface {
         let mut data = Vec::with_capacity(2 * self.lines * stride);
         for r in 0..2 * self.lines {
             let (ra, rb) = (&a[r * p..(r + 1) * p], &b[r * p..(r + 1) * p]);
-            data.extend(sh.fade.iter().enumerate().map(|(i, &(c, sn))| {
-                // Tile s covers this segment with its second half, tile s + 1 with its
-                // first; at i = hop tile s's index wraps to 0 (its weight is 0 there).
-                c * ra[(hop + i) % p] + sn * rb[i]
-            }));
+            // Tile s covers this segment with its second half, tile s + 1 with its first;
+            // at i = hop tile s's index wraps to 0 (its weight is 0 there).
+            data.extend(
+                sh.fade[..hop]
+                    .iter()
+                    .zip(&ra[hop..])
+                    .zip(&rb[..hop])
+                    .map(|((&(c, sn), &za), &zb)| c * za + sn * zb),
+            );
+            let (c, sn) = sh.fade[hop];
+            data.push(c * ra[0] + sn * rb[hop]);
         }
         let seg = Arc::new(Segment { stride, data });
         if cache.segments.len() >= SEGMENT_CACHE {
@@ -498,24 +504,45 @@ impl Iso8608Surface {
     ) {
         let nl = self.lines as f64;
         let hop = self.hop as f64;
-        let mut i = 0;
         let n = out.len();
-        let point = |i: usize| {
-            let sk = (k0 + i as i64) as f64 * ds_m;
-            let u = (origin[0] + sk * dir[0]) * (1.0 / Self::DX_M);
-            let w = (origin[1] + sk * dir[1]) * (1.0 / Self::DY_M);
-            let s = floor_i64(u * self.inv_hop);
-            (s, u - s as f64 * hop, wrap(w, nl, self.inv_lines))
-        };
+        // Grid coordinates of the first sample and their increments: the samples are walked,
+        // not located one by one (a segment look-up per run of samples in one segment).
+        let s0 = k0 as f64 * ds_m;
+        let u0 = (origin[0] + s0 * dir[0]) * (1.0 / Self::DX_M);
+        let w0 = wrap(
+            (origin[1] + s0 * dir[1]) * (1.0 / Self::DY_M),
+            nl,
+            self.inv_lines,
+        );
+        let du = ds_m * dir[0] * (1.0 / Self::DX_M);
+        let dw = ds_m * dir[1] * (1.0 / Self::DY_M);
+        if (n as f64) * dw.abs() >= 0.5 * nl {
+            // Across more than half the lateral period: locate each sample.
+            for (z, (x, y)) in out
+                .iter_mut()
+                .zip(super::points_along(origin, dir, k0, ds_m, n))
+            {
+                *z = self.height_m(x, y);
+            }
+            return;
+        }
+        let mut i = 0;
         while i < n {
-            let (s, local, w) = point(i);
+            let u = u0 + i as f64 * du;
+            let s = floor_i64(u * self.inv_hop);
+            let base = s as f64 * hop;
             self.with_segment(self.reduce(s), |seg| {
-                out[i] = self.at_grid(seg, local, w);
-                i += 1;
                 while i < n {
-                    let (s1, local, w) = point(i);
-                    if s1 != s {
+                    let u = u0 + i as f64 * du;
+                    let local = u - base;
+                    if !(0.0..hop).contains(&local) {
                         break;
+                    }
+                    let mut w = w0 + i as f64 * dw;
+                    if w >= nl {
+                        w -= nl;
+                    } else if w < 0.0 {
+                        w += nl;
                     }
                     out[i] = self.at_grid(seg, local, w);
                     i += 1;
