@@ -531,11 +531,15 @@ impl Iso8608Surface {
             let u = u0 + i as f64 * du;
             let s = floor_i64(u * self.inv_hop);
             let base = s as f64 * hop;
+            let first = i;
             self.with_segment(self.reduce(s), |seg| {
                 while i < n {
                     let u = u0 + i as f64 * du;
                     let local = u - base;
-                    if !(0.0..hop).contains(&local) {
+                    // The run's first sample is always taken (rounding can put it a hair
+                    // outside its segment, at `hop` or just below 0: `at_grid` clamps it),
+                    // so every pass advances.
+                    if i > first && !(0.0..hop).contains(&local) {
                         break;
                     }
                     let mut w = w0 + i as f64 * dw;
@@ -667,6 +671,27 @@ mod tests {
         assert!((period - 200.0).abs() < 1e-9, "{period}");
         assert!((s.height_m(1.234, 0.37) - s.height_m(1.234 + period, 4.37)).abs() < 1e-6);
         assert!((s.height_m(-7.5, 0.37) - s.height_m(-7.5 + 3.0 * period, 0.37)).abs() < 1e-6);
+    }
+
+    /// A run of samples that starts exactly on a seam (where `x/Δx/hop` rounds below the
+    /// whole number) is read, not looped over: every sample at every offset near the seams.
+    #[test]
+    fn runs_of_samples_across_seams_end() {
+        let s = Iso8608Surface::generate(Iso8608Class::C, 2, None, (0.01, 10.0), 4.0);
+        let hop_m = 0.5 * s.tile_length_m();
+        let mut out = [0.0; 64];
+        for seam in -3..4i64 {
+            for k in -70..70 {
+                let x0 = seam as f64 * hop_m + k as f64 * 1e-3;
+                for ds in [0.01, 0.0137, 1e-3] {
+                    s.heights_along([x0, 0.0], [1.0, 0.0], 0, ds, &mut out);
+                    for (i, z) in out.iter().enumerate() {
+                        let z1 = s.height_m(x0 + i as f64 * ds, 0.0);
+                        assert!((z - z1).abs() < 1e-9, "seam {seam} k {k} ds {ds} i {i}");
+                    }
+                }
+            }
+        }
     }
 
     /// At the seams between segments (every half-tile) the cross-fade is continuous: the
