@@ -186,6 +186,8 @@ struct Shared {
     along: Arc<dyn rustfft::Fft<f64>>,
     across: Arc<dyn rustfft::Fft<f64>>,
     cache: std::sync::Mutex<Cache>,
+    /// A look-ahead segment is being built on another thread.
+    prefetching: std::sync::atomic::AtomicBool,
 }
 
 #[derive(Default)]
@@ -322,6 +324,7 @@ impl Iso8608Surface {
                 along: planner.plan_fft_inverse(p),
                 across: planner.plan_fft_inverse(lines),
                 cache: std::sync::Mutex::new(Cache::default()),
+                prefetching: std::sync::atomic::AtomicBool::new(false),
             }),
         }
     }
@@ -415,6 +418,49 @@ impl Iso8608Surface {
     /// tile's (`L` the tile length): the PSD smeared by ±1/(2L), 0.0025 cycles/m at the
     /// default band.
     fn segment(&self, s: i64) -> Arc<Segment> {
+        let seg = self.segment_now(s);
+        // The next segment ahead is built on another thread while the car drives this one
+        // (a run keeps one core busy; the tile's FFTs would otherwise stall its step). The
+        // result is the same whoever builds it.
+        let next = self.reduce(s + 1);
+        let sh = &self.shared;
+        if sh
+            .prefetching
+            .swap(true, std::sync::atomic::Ordering::AcqRel)
+        {
+            return seg;
+        }
+        let cached = sh
+            .cache
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .segments
+            .iter()
+            .any(|(i, _)| *i == next);
+        if cached {
+            sh.prefetching
+                .store(false, std::sync::atomic::Ordering::Release);
+        } else {
+            let me = self.clone();
+            let spawned = std::thread::Builder::new()
+                .name("iso8608-tiles".into())
+                .spawn(move || {
+                    me.segment_now(next);
+                    me.shared
+                        .prefetching
+                        .store(false, std::sync::atomic::Ordering::Release);
+                });
+            if spawned.is_err() {
+                // No thread to be had: the segment is built when it is reached.
+                sh.prefetching
+                    .store(false, std::sync::atomic::Ordering::Release);
+            }
+        }
+        seg
+    }
+
+    /// [`Self::segment`] without the look-ahead.
+    fn segment_now(&self, s: i64) -> Arc<Segment> {
         let sh = &self.shared;
         let mut cache = sh.cache.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(pos) = cache.segments.iter().position(|(i, _)| *i == s) {
