@@ -16,6 +16,7 @@
 pub mod bench;
 pub mod cli;
 pub mod contact;
+pub mod control;
 pub mod damper;
 pub mod driver;
 pub mod input;

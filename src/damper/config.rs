@@ -11,14 +11,14 @@ use serde::Deserialize;
 
 use super::Damper;
 use super::flow::{
-    BypassGrooves, DoubleLandCheckValve, NotchedValve, Orifice, SpringLoadedDisc, ValveOpening,
-    ValveTopology,
+    BypassGrooves, ControlValve, DoubleLandCheckValve, NotchedValve, Orifice, SpringLoadedDisc,
+    ValveOpening, ValveTopology,
 };
 use super::oil::OilSpec;
 use super::passive::{AsymmetricLinear, Digressive, FvTable, Linear};
 use super::plate::AnnularPlate;
 use super::thermal::ThermalSpec;
-use super::vsa::{BypassMode, GasSpring, RodFriction, VsaDamper, VsaParams};
+use super::vsa::{BypassMode, ControlValveSpec, GasSpring, RodFriction, VsaDamper, VsaParams};
 use crate::input::InputError;
 
 /// The shipped VSA parameter file, relative to the repository root.
@@ -67,6 +67,20 @@ struct RawVsa {
     suction_orifice: RawOrifice,
     suction_valve: RawCheck,
     thermal: RawThermal,
+    #[serde(default)]
+    control_valve: Option<RawControlValve>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawControlValve {
+    min_area_mm2: f64,
+    max_area_mm2: f64,
+    discharge_coefficient: f64,
+    land_length_mm: f64,
+    /// `closed` (default), `position_sensitive` or `open`.
+    #[serde(default)]
+    grooves: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -1034,7 +1048,72 @@ pub fn parse_vsa_params(text: &str, path: &Path) -> Result<VsaParams, DamperErro
             "natural convection and radiation, 5 to 15 W/(m²·K)",
         )?,
     };
+    let control_valve = match &raw.control_valve {
+        None => None,
+        Some(v) => {
+            let k = |s: &str| format!("control_valve.{s}");
+            let min = crate::input::check_range(
+                path,
+                &k("min_area_mm2"),
+                v.min_area_mm2,
+                0.0,
+                50.0,
+                "the valve's leak area at its hardest setting (0 = shut)",
+            )?;
+            let max = crate::input::check_range(
+                path,
+                &k("max_area_mm2"),
+                v.max_area_mm2,
+                0.01,
+                50.0,
+                "the valve's area at its softest setting: a few mm² across a damper piston",
+            )?;
+            if max <= min {
+                return Err(c.fail(
+                    &k("max_area_mm2"),
+                    max,
+                    &format!("must exceed control_valve.min_area_mm2 ({min})"),
+                ));
+            }
+            let grooves = match v.grooves.as_deref() {
+                None | Some("closed") => BypassMode::Closed,
+                Some("position_sensitive") => BypassMode::PositionSensitive,
+                Some("open") => BypassMode::AlwaysOpen,
+                Some(other) => {
+                    return Err(c.fail(
+                        &k("grooves"),
+                        format!("\"{other}\""),
+                        "expected \"closed\", \"position_sensitive\" or \"open\"",
+                    ));
+                }
+            };
+            Some(ControlValveSpec {
+                valve: ControlValve {
+                    min_area_m2: min * 1e-6,
+                    max_area_m2: max * 1e-6,
+                    discharge_coefficient: crate::input::check_range(
+                        path,
+                        &k("discharge_coefficient"),
+                        v.discharge_coefficient,
+                        0.3,
+                        1.0,
+                        "sharp-edged metering ports 0.6 to 0.8",
+                    )?,
+                    land_length_m: crate::input::check_range(
+                        path,
+                        &k("land_length_mm"),
+                        v.land_length_mm,
+                        0.0,
+                        20.0,
+                        "the metering land's flow length",
+                    )? * 1e-3,
+                },
+                grooves,
+            })
+        }
+    };
     Ok(VsaParams {
+        control_valve,
         piston_diameter_m: piston * 1e-3,
         travel_range_m,
         rod_diameter_m: rod * 1e-3,
@@ -1137,6 +1216,14 @@ pub enum DamperSpec {
     Linear(f64),
     /// Any other damper file (`.toml` with a passive `kind`, or a `.csv` F–V table).
     File(PathBuf),
+    /// `semi_active:LAW[:FILE]`: the VSA's semi-active variant (its `[control_valve]`)
+    /// driven by a control law ([`crate::control`]), with the controller's parameter file.
+    SemiActive {
+        /// One of [`crate::control::LAW_NAMES`].
+        law: String,
+        /// The controller's parameter file (defaults without one).
+        file: Option<PathBuf>,
+    },
 }
 
 /// Usable piston travel of a VSA file without `geometry.stroke_mm`, mm: a passenger-car
@@ -1195,6 +1282,40 @@ impl std::str::FromStr for DamperSpec {
                 mode,
             });
         }
+        if s == "semi_active" || s.starts_with("semi_active:") {
+            let rest = s.strip_prefix("semi_active").unwrap_or_default();
+            let rest = rest.strip_prefix(':').unwrap_or(rest);
+            let (law, file) = match rest.split_once(':') {
+                Some((l, f)) => (l, Some(f)),
+                None => (rest, None),
+            };
+            if !crate::control::LAW_NAMES.contains(&law) {
+                return Err(DamperError::Input(InputError::Invalid {
+                    path: PathBuf::from("<command line>"),
+                    key: "semi_active".into(),
+                    value: format!("\"{s}\""),
+                    reason: format!(
+                        "expected semi_active:LAW or semi_active:LAW:FILE.toml with LAW one of {}{}",
+                        crate::control::LAW_NAMES.join(", "),
+                        crate::input::did_you_mean(law, &crate::control::LAW_NAMES)
+                            .map(|c| format!(" (did you mean `{c}`?)"))
+                            .unwrap_or_default()
+                    ),
+                }));
+            }
+            if file.is_some_and(|f| f.trim().is_empty()) {
+                return Err(DamperError::Input(InputError::Invalid {
+                    path: PathBuf::from("<command line>"),
+                    key: "semi_active".into(),
+                    value: format!("\"{s}\""),
+                    reason: "a controller parameter file is needed after the second colon".into(),
+                }));
+            }
+            return Ok(Self::SemiActive {
+                law: law.to_string(),
+                file: file.map(PathBuf::from),
+            });
+        }
         if let Some((head, tail)) = s.split_once(':') {
             if head == "linear" {
                 return match tail.parse::<f64>() {
@@ -1240,8 +1361,37 @@ impl DamperSpec {
                 path: dir.join(path),
                 mode,
             },
+            Self::SemiActive { law, file: Some(f) } if f.is_relative() => Self::SemiActive {
+                law,
+                file: Some(dir.join(f)),
+            },
             s => s,
         }
+    }
+
+    /// The controller and the semi-active VSA (exact, its oil at `oil_temperature_c`)
+    /// this `semi_active:` spec names.
+    pub fn load_semi_active(
+        &self,
+        oil_temperature_c: f64,
+    ) -> Result<(crate::control::SemiActiveSpec, VsaDamper), DamperError> {
+        let Self::SemiActive { law, file } = self else {
+            return Err(DamperError::UnknownSpec(format!(
+                "{self:?} is not a semi-active damper"
+            )));
+        };
+        let spec =
+            crate::control::load_spec(law, file.as_deref(), &shipped_path(DEFAULT_VSA_FILE))?;
+        let params = load_vsa_params(&spec.damper_file)?;
+        let d = VsaDamper::semi_active(params, oil_temperature_c).map_err(|reason| {
+            DamperError::Input(InputError::Invalid {
+                path: spec.damper_file.clone(),
+                key: "control_valve".into(),
+                value: "(missing)".into(),
+                reason,
+            })
+        })?;
+        Ok((spec, d))
     }
 
     /// Load the VSA this spec names (an error for a passive damper).
@@ -1273,6 +1423,14 @@ pub fn load_damper(
 ) -> Result<Box<dyn Damper>, DamperError> {
     match spec {
         DamperSpec::Vsa { .. } => Ok(Box::new(spec.load_vsa(oil_temperature_c)?)),
+        DamperSpec::SemiActive { law, .. } => {
+            let (s, d) = spec.load_semi_active(oil_temperature_c)?;
+            Ok(Box::new(crate::control::SemiActiveDamper::new(
+                format!("semi_active:{law}"),
+                std::sync::Arc::new(d),
+                s,
+            )))
+        }
         DamperSpec::Linear(c) => Ok(Box::new(Linear {
             name: format!("linear_{c}"),
             coefficient_n_s_m: *c,

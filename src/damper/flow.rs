@@ -599,3 +599,45 @@ impl BypassGrooves {
         }
     }
 }
+
+/// The controllable valve of a semi-active VSA (`[control_valve]` in the damper file): a
+/// port across the piston, in parallel with the piston valves and the bypass grooves, whose
+/// open area a solenoid sets between `min_area_m2` and `max_area_m2` (the principle of a
+/// CDC damper's proportional valve: "the cross-sectional area of the communication between
+/// the two chambers" is varied electronically). Two-term law: the kinetic loss of a sharp
+/// port of the commanded area and discharge coefficient `C`, plus the Hagen–Poiseuille
+/// loss of a round port of the same area over the land length `l`,
+/// `R_l/μ = 128 l/(π d⁴) = 8π l / A²`.
+///
+/// The command `u` is the valve's open fraction, 0 to 1: `A = A_min + u·(A_max − A_min)`;
+/// `u = 0` is the hardest setting, `u = 1` the softest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlValve {
+    /// Flow area at command 0 (the valve's leak; 0 = shut), m².
+    pub min_area_m2: f64,
+    /// Flow area at command 1, m².
+    pub max_area_m2: f64,
+    /// Discharge coefficient of the port, in (0, 1].
+    pub discharge_coefficient: f64,
+    /// Flow length of the metering land, m.
+    pub land_length_m: f64,
+}
+
+impl ControlValve {
+    /// Open area at command `u` (clamped to 0…1), m².
+    #[inline]
+    pub fn area_m2(&self, command: f64) -> f64 {
+        self.min_area_m2 + command.clamp(0.0, 1.0) * (self.max_area_m2 - self.min_area_m2)
+    }
+
+    /// The valve at command `u` as an orifice (`None` when its area is zero: shut).
+    #[inline]
+    pub fn orifice(&self, command: f64) -> Option<Orifice> {
+        let a = self.area_m2(command);
+        (a > 0.0).then(|| Orifice {
+            area_m2: a,
+            discharge_coefficient: self.discharge_coefficient,
+            laminar_per_viscosity_1_m3: 8.0 * std::f64::consts::PI * self.land_length_m / (a * a),
+        })
+    }
+}

@@ -27,17 +27,17 @@ pub use config::{
     shipped_path,
 };
 pub use flow::{
-    BypassGrooves, DoubleLandCheckValve, NotchedValve, Orifice, Restriction, SpringLoadedDisc,
-    ValveOpening, ValveTopology, slit_flow_m3_s,
+    BypassGrooves, ControlValve, DoubleLandCheckValve, NotchedValve, Orifice, Restriction,
+    SpringLoadedDisc, ValveOpening, ValveTopology, slit_flow_m3_s,
 };
 pub use oil::{OilSpec, OilState};
 pub use passive::{AsymmetricLinear, Digressive, FvTable, Linear};
 pub use plate::{AnnularPlate, PlateSolution};
-pub use table::{TableGrid, TabulatedVsa};
+pub use table::{COMMAND_POINTS, TableGrid, TabulatedVsa};
 pub use thermal::{ThermalSpec, ThermalState};
 pub use vsa::{
-    ATMOSPHERIC_PRESSURE_PA, BypassMode, ELEMENT_NAMES, ElementFlow, GasSpring, RodFriction,
-    VsaDamper, VsaParams, VsaSolution,
+    ATMOSPHERIC_PRESSURE_PA, BypassMode, ControlValveSpec, ELEMENT_NAMES, ElementFlow, GasSpring,
+    RodFriction, VsaDamper, VsaParams, VsaSolution,
 };
 
 /// Everything a damper reports at one instant: the force and, for the hydraulic model,
@@ -77,6 +77,11 @@ pub struct DamperState {
     pub foot_valve_opening_m: f64,
     /// Bypass open fraction, 0 (closed) to 1 (full groove section).
     pub bypass_open_fraction: f64,
+    /// Flow through the controllable valve of a semi-active damper, m³/s (sign as the
+    /// bypass flow's; 0 without one).
+    pub control_valve_flow_m3_s: f64,
+    /// Open area of the controllable valve, m² (0 without one).
+    pub control_valve_area_m2: f64,
 }
 
 impl DamperState {
@@ -142,6 +147,46 @@ pub trait Damper: Send + Sync {
         self.evaluate(position_m, velocity_m_s)
     }
 
+    /// Force and state with the oil at `oil_temperature_c` and the controllable valve at
+    /// `command` (its open fraction, 0 = hardest … 1 = softest); a damper without one
+    /// ignores the command.
+    fn evaluate_commanded(
+        &self,
+        position_m: f64,
+        velocity_m_s: f64,
+        oil_temperature_c: f64,
+        command: f64,
+    ) -> DamperState {
+        let _ = command;
+        self.evaluate_at_temperature(position_m, velocity_m_s, oil_temperature_c)
+    }
+
+    /// Does the damper have a controllable valve?
+    fn has_control_valve(&self) -> bool {
+        false
+    }
+
+    /// The valve command whose hydraulic force (gas and friction excluded) at
+    /// `position_m`, `velocity_m_s` and `oil_temperature_c` is `force_n`, clipped to the
+    /// valve's range (0 hardest, 1 softest): the inverse of the damper's own F–V map.
+    /// 0 for a damper without a controllable valve.
+    fn command_for_force_n(
+        &self,
+        position_m: f64,
+        velocity_m_s: f64,
+        oil_temperature_c: f64,
+        force_n: f64,
+    ) -> f64 {
+        let _ = (position_m, velocity_m_s, oil_temperature_c, force_n);
+        0.0
+    }
+
+    /// The semi-active controller a damper named `semi_active:LAW` carries (the vehicle
+    /// builds one per corner from it).
+    fn semi_active(&self) -> Option<&crate::control::SemiActiveSpec> {
+        None
+    }
+
     /// The lumped thermal model, for dampers that carry one (the hydraulic model).
     fn thermal(&self) -> Option<ThermalSpec> {
         None
@@ -202,6 +247,18 @@ impl<T: Damper + ?Sized> Damper for Box<T> {
     }
     fn evaluate_at_temperature(&self, x: f64, v: f64, t: f64) -> DamperState {
         (**self).evaluate_at_temperature(x, v, t)
+    }
+    fn evaluate_commanded(&self, x: f64, v: f64, t: f64, u: f64) -> DamperState {
+        (**self).evaluate_commanded(x, v, t, u)
+    }
+    fn has_control_valve(&self) -> bool {
+        (**self).has_control_valve()
+    }
+    fn command_for_force_n(&self, x: f64, v: f64, t: f64, f: f64) -> f64 {
+        (**self).command_for_force_n(x, v, t, f)
+    }
+    fn semi_active(&self) -> Option<&crate::control::SemiActiveSpec> {
+        (**self).semi_active()
     }
     fn thermal(&self) -> Option<ThermalSpec> {
         (**self).thermal()

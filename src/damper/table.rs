@@ -7,6 +7,13 @@
 //! and the cavitation floor are added exactly. Beyond the
 //! table's speed range the last segment is extended linearly. The accuracy over the
 //! operating range is checked against the exact solve in `tests/damper_table.rs`.
+//!
+//! A semi-active damper (one with a controllable valve) adds the valve command as a table
+//! axis: [`COMMAND_POINTS`] nodes at `u_m = (m/(M−1))²` (dense near the shut valve, where
+//! the force changes fastest with its area), interpolated linearly in `√u`; its grooves
+//! then need only the open fractions 0 and 1 unless they are position sensitive. The
+//! command that gives a demanded force is the exact inverse of that interpolation
+//! ([`TabulatedVsa::command_for_force_n`]).
 
 use std::sync::OnceLock;
 
@@ -31,6 +38,9 @@ pub struct TableGrid {
     /// is half this (the viscosity changes fastest in cold oil).
     pub temperature_step_c: f64,
 }
+
+/// Command nodes of a semi-active damper's table.
+pub const COMMAND_POINTS: usize = 21;
 
 /// Temperature below which the table's temperature nodes are twice as dense, °C.
 pub const FINE_BELOW_C: f64 = 40.0;
@@ -62,7 +72,12 @@ pub struct TabulatedVsa {
     t_fine_c: f64,
     k_fine: f64,
     nt: usize,
-    /// Per temperature node, `[stroke][phi][speed]` flattened (stroke 0 = rebound, 1 =
+    /// Open-fraction nodes (the grid's, or 2 for a semi-active damper whose grooves are not
+    /// position sensitive).
+    np: usize,
+    /// Command nodes (1 without a controllable valve).
+    nc: usize,
+    /// Per temperature node, `[stroke][command][phi][speed]` flattened (stroke 0 = rebound, 1 =
     /// compression): the hydraulic force magnitude and the cavitation drop. Built on first
     /// use, so that a run only pays for the temperatures its oil reaches.
     nodes: Vec<OnceLock<Box<[[f64; 2]]>>>,
@@ -116,7 +131,19 @@ impl TabulatedVsa {
         let gas_pa = (0..GAS_POINTS)
             .map(|i| g.pressure_at_charge_temperature_abs_pa(lo_x + i as f64 * gas_dx_m, a_g))
             .collect();
+        let nc = if exact.control_valve().is_some() {
+            COMMAND_POINTS
+        } else {
+            1
+        };
+        let np = if nc > 1 && exact.mode() != super::BypassMode::PositionSensitive {
+            2
+        } else {
+            grid.open_fraction_points
+        };
         let t = Self {
+            np,
+            nc,
             gas_pa,
             gas_x0_m: lo_x,
             gas_dx_m,
@@ -164,21 +191,33 @@ impl TabulatedVsa {
     #[inline]
     fn node(&self, k: usize) -> &[[f64; 2]] {
         self.nodes[k].get_or_init(|| {
-            let (n, np) = (self.grid.speed_intervals, self.grid.open_fraction_points);
+            let (n, np, nc) = (self.grid.speed_intervals, self.np, self.nc);
             let oil = self.exact.oil_at(self.node_c(k));
             let p_gas = self.exact.params().gas.charge_pressure_pa;
-            let mut data = Vec::with_capacity(2 * np * (n + 1));
+            let mut data = Vec::with_capacity(2 * nc * np * (n + 1));
             for sign in [1.0, -1.0] {
-                for ip in 0..np {
-                    let phi = ip as f64 / (np - 1) as f64;
-                    for &s in &self.speeds {
-                        let sol = self.exact.solve(phi, p_gas, sign * s, &oil);
-                        data.push([sign * sol.hydraulic_force_n, sol.cavitation_drop_pa]);
+                for m in 0..nc {
+                    let u = self.command_node(m);
+                    for ip in 0..np {
+                        let phi = ip as f64 / (np - 1) as f64;
+                        for &s in &self.speeds {
+                            let sol = self.exact.solve_commanded(phi, u, p_gas, sign * s, &oil);
+                            data.push([sign * sol.hydraulic_force_n, sol.cavitation_drop_pa]);
+                        }
                     }
                 }
             }
             data.into_boxed_slice()
         })
+    }
+
+    /// Command of node `m`.
+    fn command_node(&self, m: usize) -> f64 {
+        if self.nc > 1 {
+            (m as f64 / (self.nc - 1) as f64).powi(2)
+        } else {
+            0.0
+        }
     }
 
     /// The exact model behind the table.
@@ -196,8 +235,92 @@ impl TabulatedVsa {
     /// table's range): trilinear interpolation.
     #[inline]
     pub fn lookup(&self, phi: f64, velocity_m_s: f64, temperature_c: f64) -> (f64, f64) {
+        self.lookup_commanded(phi, 0.0, velocity_m_s, temperature_c)
+    }
+
+    /// The interpolation weights of a speed, open fraction and temperature: (speed index,
+    /// speed weight, phi index, phi weight, stroke, temperature node, temperature weight).
+    #[inline]
+    fn weights(
+        &self,
+        phi: f64,
+        velocity_m_s: f64,
+        temperature_c: f64,
+    ) -> (usize, f64, usize, f64, usize, usize, f64) {
         let n = self.grid.speed_intervals;
-        let np = self.grid.open_fraction_points;
+        let np = self.np;
+        let s = velocity_m_s.abs();
+        let y = s / self.grid.max_speed_m_s * self.sinh_stretch;
+        let u = (y + (y * y + 1.0).sqrt()).ln() / self.grid.stretch * n as f64;
+        let i = (u as usize).min(n - 1);
+        let t = (s - self.speeds[i]) / (self.speeds[i + 1] - self.speeds[i]);
+        let pu = phi.clamp(0.0, 1.0) * (np - 1) as f64;
+        let j = (pu as usize).min(np - 2);
+        let w = pu - j as f64;
+        let stroke = usize::from(velocity_m_s < 0.0);
+        let tu = self.coordinate(temperature_c);
+        let k = (tu as usize).min(self.nt.saturating_sub(2));
+        let wt = if self.nt > 1 { tu - k as f64 } else { 0.0 };
+        (i, t, j, w, stroke, k, wt)
+    }
+
+    /// The tabulated hydraulic force magnitude and cavitation drop at command node `m`
+    /// for the weights `wts` of [`Self::weights`].
+    #[inline]
+    fn at_command_node(
+        &self,
+        m: usize,
+        wts: (usize, f64, usize, f64, usize, usize, f64),
+    ) -> [f64; 2] {
+        let (i, t, j, w, stroke, k, wt) = wts;
+        let n = self.grid.speed_intervals;
+        let np = self.np;
+        let plane = |kk: usize| {
+            let data = self.node(kk);
+            let row = |jj: usize| {
+                let base = ((stroke * self.nc + m) * np + jj) * (n + 1) + i;
+                let (a, b) = (data[base], data[base + 1]);
+                [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+            };
+            let (r0, r1) = (row(j), row(j + 1));
+            [r0[0] * (1.0 - w) + r1[0] * w, r0[1] * (1.0 - w) + r1[1] * w]
+        };
+        let c0 = plane(k);
+        if wt > 0.0 {
+            let c1 = plane(k + 1);
+            [c0[0] + wt * (c1[0] - c0[0]), c0[1] + wt * (c1[1] - c0[1])]
+        } else {
+            c0
+        }
+    }
+
+    /// [`Self::lookup`] with the controllable valve at `command` (0…1; ignored without a
+    /// valve): linear in `√command` between the command nodes.
+    #[inline]
+    pub fn lookup_commanded(
+        &self,
+        phi: f64,
+        command: f64,
+        velocity_m_s: f64,
+        temperature_c: f64,
+    ) -> (f64, f64) {
+        if self.nc > 1 {
+            if velocity_m_s.abs() <= 0.0 {
+                return (0.0, 0.0);
+            }
+            let wts = self.weights(phi, velocity_m_s, temperature_c);
+            let cu = command.clamp(0.0, 1.0).sqrt() * (self.nc - 1) as f64;
+            let m = (cu as usize).min(self.nc - 2);
+            let wc = cu - m as f64;
+            let (a, b) = (
+                self.at_command_node(m, wts),
+                self.at_command_node(m + 1, wts),
+            );
+            let c = [a[0] + wc * (b[0] - a[0]), a[1] + wc * (b[1] - a[1])];
+            return (c[0].copysign(velocity_m_s), c[1]);
+        }
+        let n = self.grid.speed_intervals;
+        let np = self.np;
         let s = velocity_m_s.abs();
         if s <= 0.0 {
             return (0.0, 0.0);
@@ -235,6 +358,59 @@ impl TabulatedVsa {
         (c[0].copysign(velocity_m_s), c[1])
     }
 
+    /// The valve command (0…1) whose tabulated hydraulic force at `position_m`,
+    /// `velocity_m_s` and `temperature_c` is `force_n` (tension positive), clipped to the
+    /// valve's range: the hardest setting (0) for a demand beyond it, the softest (1) for
+    /// one below it or of the other sign than the velocity (a damper cannot push along
+    /// its motion). The exact inverse of the table's interpolation (monotone in the
+    /// command); 0 for a damper without a controllable valve.
+    pub fn command_for_force_n(
+        &self,
+        position_m: f64,
+        velocity_m_s: f64,
+        temperature_c: f64,
+        force_n: f64,
+    ) -> f64 {
+        if self.nc < 2 {
+            return 0.0;
+        }
+        if velocity_m_s.abs() <= 0.0 {
+            return 1.0;
+        }
+        let demand = force_n * velocity_m_s.signum();
+        if demand <= 0.0 {
+            return 1.0;
+        }
+        let phi = self.exact.bypass_open_fraction(position_m);
+        let wts = self.weights(phi, velocity_m_s, temperature_c);
+        let f = |m: usize| self.at_command_node(m, wts)[0];
+        let last = self.nc - 1;
+        let (f_hard, f_soft) = (f(0), f(last));
+        if demand >= f_hard {
+            return 0.0;
+        }
+        if demand <= f_soft {
+            return 1.0;
+        }
+        // Bisection over the nodes: f(lo) > demand ≥ f(hi).
+        let (mut lo, mut hi, mut f_lo, mut f_hi) = (0, last, f_hard, f_soft);
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            let fm = f(mid);
+            if fm > demand {
+                (lo, f_lo) = (mid, fm);
+            } else {
+                (hi, f_hi) = (mid, fm);
+            }
+        }
+        let w = if f_lo > f_hi {
+            (f_lo - demand) / (f_lo - f_hi)
+        } else {
+            0.0
+        };
+        ((lo as f64 + w) / last as f64).powi(2)
+    }
+
     /// Hydraulic force (no gas, no friction, no cavitation) at open fraction `phi` and
     /// `velocity_m_s`, at the damper's own oil temperature.
     #[inline]
@@ -265,6 +441,7 @@ impl TabulatedVsa {
         position_m: f64,
         velocity_m_s: f64,
         temperature_c: f64,
+        command: f64,
     ) -> DamperState {
         let ex = &self.exact;
         let phi = ex.bypass_open_fraction(position_m);
@@ -272,7 +449,7 @@ impl TabulatedVsa {
         let a_g = ex.rod_area_m2();
         let gas = -p_gas * a_g;
         let friction = ex.friction().force_n(velocity_m_s);
-        let (f_h, drop) = self.lookup(phi, velocity_m_s, temperature_c);
+        let (f_h, drop) = self.lookup_commanded(phi, command, velocity_m_s, temperature_c);
         // Cavitation (see `VsaDamper::solve`): the chamber being refilled is held at p_cav.
         let p_cav = ex.params().cavitation_pressure_abs_pa - ATMOSPHERIC_PRESSURE_PA;
         let deficit = p_cav - (p_gas - drop);
@@ -281,7 +458,7 @@ impl TabulatedVsa {
             // more than the rod volume, a solve the table does not hold (rare: the
             // shipped valving never does it). The exact model answers.
             let mut st = ex
-                .solve(phi, p_gas, velocity_m_s, &ex.oil_at(temperature_c))
+                .solve_commanded(phi, command, p_gas, velocity_m_s, &ex.oil_at(temperature_c))
                 .state;
             st.bypass_open_fraction = phi;
             return st;
@@ -318,6 +495,7 @@ impl TabulatedVsa {
             bypass_open_fraction: phi,
             cavitating: f64::from(u8::from(cav != 0.0)),
             oil_temperature_c: temperature_c,
+            control_valve_area_m2: ex.control_valve().map_or(0.0, |v| v.area_m2(command)),
             ..DamperState::default()
         }
     }
@@ -330,7 +508,12 @@ impl Damper for TabulatedVsa {
 
     #[inline]
     fn evaluate(&self, position_m: f64, velocity_m_s: f64) -> DamperState {
-        self.evaluate_table(position_m, velocity_m_s, self.exact.oil().temperature_c)
+        self.evaluate_table(
+            position_m,
+            velocity_m_s,
+            self.exact.oil().temperature_c,
+            0.0,
+        )
     }
 
     #[inline]
@@ -340,7 +523,38 @@ impl Damper for TabulatedVsa {
         velocity_m_s: f64,
         oil_temperature_c: f64,
     ) -> DamperState {
-        self.evaluate_table(position_m, velocity_m_s, oil_temperature_c)
+        self.evaluate_table(position_m, velocity_m_s, oil_temperature_c, 0.0)
+    }
+
+    #[inline]
+    fn evaluate_commanded(
+        &self,
+        position_m: f64,
+        velocity_m_s: f64,
+        oil_temperature_c: f64,
+        command: f64,
+    ) -> DamperState {
+        self.evaluate_table(position_m, velocity_m_s, oil_temperature_c, command)
+    }
+
+    fn has_control_valve(&self) -> bool {
+        self.nc > 1
+    }
+
+    fn command_for_force_n(
+        &self,
+        position_m: f64,
+        velocity_m_s: f64,
+        oil_temperature_c: f64,
+        force_n: f64,
+    ) -> f64 {
+        TabulatedVsa::command_for_force_n(
+            self,
+            position_m,
+            velocity_m_s,
+            oil_temperature_c,
+            force_n,
+        )
     }
 
     fn thermal(&self) -> Option<ThermalSpec> {

@@ -23,8 +23,8 @@
 //! a positive push). The gas alone gives `−P0·A_g`, the rod's static push-out force.
 
 use super::flow::{
-    BypassGrooves, DoubleLandCheckValve, NotchedValve, Orifice, PreparedCheckValve,
-    PreparedNotchedValve, ValveTopology,
+    BypassGrooves, ControlValve, DoubleLandCheckValve, NotchedValve, Orifice, PreparedCheckValve,
+    PreparedNotchedValve, Restriction, ValveTopology,
 };
 use super::oil::{OilSpec, OilState};
 use super::solve::{PRESSURE_ATOL_PA, PRESSURE_RTOL, brent};
@@ -167,6 +167,20 @@ pub struct VsaParams {
     pub suction_valve: DoubleLandCheckValve,
     /// How notch and valve gap combine.
     pub topology: ValveTopology,
+    /// The controllable valve (`[control_valve]`), used by the semi-active variant only
+    /// ([`VsaDamper::semi_active`]); `vsa`, `passive_hard` and `passive_soft` are the
+    /// paper's damper without it.
+    pub control_valve: Option<ControlValveSpec>,
+}
+
+/// The controllable valve of the semi-active variant and how its grooves act.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlValveSpec {
+    /// The valve.
+    pub valve: ControlValve,
+    /// The bypass grooves beside it (`grooves` key: `closed` by default, so that the
+    /// valve spans the range from `passive_hard` to about `passive_soft`).
+    pub grooves: BypassMode,
 }
 
 impl VsaParams {
@@ -207,6 +221,37 @@ pub struct VsaDamper {
     oil: OilState,
     piston_area_m2: f64,
     rod_area_m2: f64,
+    /// The controllable valve, when this is the semi-active variant.
+    valve: Option<ControlValve>,
+}
+
+/// Restrictions in parallel across the piston beside its valve chain (the grooves and the
+/// controllable valve), at one oil state: at most two.
+#[derive(Debug, Clone, Copy, Default)]
+struct ParallelBypass {
+    r: [Option<Restriction>; 2],
+}
+
+impl ParallelBypass {
+    fn new(orifices: [Option<Orifice>; 2], oil: &OilState) -> Self {
+        Self {
+            r: orifices.map(|o| o.filter(|o| o.area_m2 > 0.0).map(|o| o.restriction(oil))),
+        }
+    }
+    fn is_open(&self) -> bool {
+        self.r.iter().any(Option::is_some)
+    }
+    #[inline]
+    fn flow_m3_s(&self, dp_pa: f64) -> f64 {
+        self.r.iter().flatten().map(|r| r.flow_m3_s(dp_pa)).sum()
+    }
+    /// The one open restriction, when exactly one is open.
+    fn single(&self) -> Option<Restriction> {
+        match self.r {
+            [Some(r), None] | [None, Some(r)] => Some(r),
+            _ => None,
+        }
+    }
 }
 
 /// Solution of one valve path (orifice then valve, the chain in parallel with the bypass).
@@ -317,7 +362,7 @@ fn solve_path<V: ValveLaw>(
     q: f64,
     orifice: &Orifice,
     valve: &V,
-    bypass: Option<&Orifice>,
+    bypass: Option<&ParallelBypass>,
     oil: &OilState,
 ) -> PathSolution {
     if q <= 0.0 {
@@ -327,7 +372,7 @@ fn solve_path<V: ValveLaw>(
     let orifice = orifice.restriction(oil);
     // Padded so that rounding cannot leave the residual at `hi` a hair below zero.
     let hi = valve.upper_bound(q) * (1.0 + 1e-9) + 1e-3;
-    let b = bypass.map(|b| b.restriction(oil));
+    let b = bypass.filter(|b| b.is_open());
     let residual = |p: f64| {
         let qv = valve.flow(p);
         match &b {
@@ -348,7 +393,7 @@ fn solve_path<V: ValveLaw>(
         p *= 2.0;
     }
     let p_v = brent(residual, lo, up, PRESSURE_RTOL, PRESSURE_ATOL_PA);
-    let q_valve = match bypass {
+    let q_valve = match b {
         None => q,
         Some(_) => valve.flow(p_v).min(q),
     };
@@ -368,7 +413,7 @@ fn solve_path_series_literal(
     q: f64,
     orifice: &Orifice,
     valve: &NotchedValve,
-    bypass: Option<&Orifice>,
+    bypass: Option<&ParallelBypass>,
     oil: &OilState,
 ) -> PathSolution {
     if q <= 0.0 {
@@ -378,15 +423,21 @@ fn solve_path_series_literal(
         let (dp, f) = valve.series_literal_drop_pa(qv, oil);
         (dp + orifice.pressure_drop_pa(qv, oil), dp, f)
     };
-    let q_valve = match bypass {
+    // The chain's flow q_v and the bypass' flow at the chain's drop add up to q:
+    // q_v + Q_bypass(ΔP_chain(q_v)) − q rises monotonically in q_v on [0, q].
+    let q_valve = match bypass.filter(|b| b.is_open()) {
         None => q,
-        Some(b) => brent(
-            |qv| chain(qv).0 - b.pressure_drop_pa(q - qv, oil),
-            0.0,
-            q,
-            1e-12,
-            0.0,
-        ),
+        Some(b) => match b.single() {
+            // One restriction: its drop at the rest of the flow (the paper's eq. 8).
+            Some(r) => brent(
+                |qv| chain(qv).0 - r.pressure_drop_pa(q - qv),
+                0.0,
+                q,
+                1e-12,
+                0.0,
+            ),
+            None => brent(|qv| qv + b.flow_m3_s(chain(qv).0) - q, 0.0, q, 1e-12, 0.0),
+        },
     };
     let (dp, valve_dp, f) = chain(q_valve);
     PathSolution {
@@ -517,7 +568,25 @@ impl VsaDamper {
             mode,
             piston_area_m2,
             rod_area_m2,
+            valve: None,
         }
+    }
+
+    /// The semi-active variant: the file's `[control_valve]` across the piston, its
+    /// grooves acting as that section says. Named `semi_active`.
+    pub fn semi_active(params: VsaParams, oil_temperature_c: f64) -> Result<Self, String> {
+        let spec = params.control_valve.ok_or(
+            "the damper file has no [control_valve] section: a semi-active damper needs one",
+        )?;
+        let mut d = Self::new(params, spec.grooves, oil_temperature_c);
+        d.valve = Some(spec.valve);
+        d.name = "semi_active".into();
+        Ok(d)
+    }
+
+    /// The controllable valve, for the semi-active variant.
+    pub fn control_valve(&self) -> Option<&ControlValve> {
+        self.valve.as_ref()
     }
 
     /// The parameters.
@@ -607,11 +676,29 @@ impl VsaDamper {
         )
     }
 
-    /// The model: both strokes, bypass open fraction `phi`, gauge gas pressure `p_gas`.
+    /// The model: both strokes, bypass open fraction `phi`, gauge gas pressure `p_gas`;
+    /// the controllable valve (if any) at command 0, its minimum area.
     pub fn solve(&self, phi: f64, p_gas: f64, velocity_m_s: f64, oil: &OilState) -> VsaSolution {
+        self.solve_commanded(phi, 0.0, p_gas, velocity_m_s, oil)
+    }
+
+    /// The model with the controllable valve at `command` (0 = minimum area … 1 = maximum;
+    /// ignored without a valve): it joins the grooves in parallel with the piston valve
+    /// chain, in the same split.
+    pub fn solve_commanded(
+        &self,
+        phi: f64,
+        command: f64,
+        p_gas: f64,
+        velocity_m_s: f64,
+        oil: &OilState,
+    ) -> VsaSolution {
         let p = &self.params;
         let annulus = self.piston_area_m2 - self.rod_area_m2;
         let bypass = (phi > 0.0).then(|| p.bypass.orifice(phi));
+        let cv = self.valve.and_then(|v| v.orifice(command));
+        let parallel = ParallelBypass::new([bypass, cv], oil);
+        let groove_r = bypass.map(|b| b.restriction(oil));
         let speed = velocity_m_s.abs();
         let p_cav = p.cavitation_pressure_abs_pa - ATMOSPHERIC_PRESSURE_PA;
         let mut st = DamperState {
@@ -621,11 +708,22 @@ impl VsaDamper {
         };
         let mut el = [ElementFlow::default(); 11];
         let (p_reb, p_cmp, f_h, cav_drop);
-        let bypass_el = |s: &PathSolution| ElementFlow {
-            flow_m3_s: s.q_bypass_m3_s,
-            dp_pa: if s.q_bypass_m3_s > 0.0 { s.dp_pa } else { 0.0 },
-            area_m2: bypass.map_or(0.0, |b| b.area_m2),
+        // The grooves' share of the parallel flow at the path's drop (the rest is the
+        // controllable valve's).
+        let groove_q = |s: &PathSolution| match (&groove_r, cv) {
+            (None, _) => 0.0,
+            (Some(_), None) => s.q_bypass_m3_s,
+            (Some(r), Some(_)) => r.flow_m3_s(s.dp_pa).min(s.q_bypass_m3_s),
         };
+        let bypass_el = |s: &PathSolution| {
+            let q = groove_q(s);
+            ElementFlow {
+                flow_m3_s: q,
+                dp_pa: if q > 0.0 { s.dp_pa } else { 0.0 },
+                area_m2: bypass.map_or(0.0, |b| b.area_m2),
+            }
+        };
+        st.control_valve_area_m2 = cv.map_or(0.0, |o| o.area_m2);
         // Below a picometre per second the piston is at rest: the flows there (< 1e-15
         // m³/s) are far below what the solver's 1e-6 Pa tolerance resolves.
         if speed < MIN_SPEED_M_S {
@@ -642,14 +740,14 @@ impl VsaDamper {
                     q2,
                     &p.rebound_orifice,
                     &p.rebound_valve,
-                    bypass.as_ref(),
+                    Some(&parallel),
                     oil,
                 ),
                 ValveTopology::SeriesLiteral => solve_path_series_literal(
                     q2,
                     &p.rebound_orifice,
                     &p.rebound_valve,
-                    bypass.as_ref(),
+                    Some(&parallel),
                     oil,
                 ),
             };
@@ -693,7 +791,8 @@ impl VsaDamper {
             let [so, sg] = check_elements(&foot, &p.suction_orifice, &p.suction_valve);
             (el[9], el[10]) = (so, sg);
             st.piston_valve_flow_m3_s = piston.q_valve_m3_s;
-            st.bypass_flow_m3_s = piston.q_bypass_m3_s;
+            st.bypass_flow_m3_s = groove_q(&piston);
+            st.control_valve_flow_m3_s = piston.q_bypass_m3_s - st.bypass_flow_m3_s;
             st.foot_valve_flow_m3_s = q_foot;
             st.piston_valve_opening_m = piston.opening_m;
             st.foot_valve_opening_m = foot.opening_m;
@@ -701,7 +800,7 @@ impl VsaDamper {
             let q3 = annulus * speed;
             let q4 = self.rod_area_m2 * speed;
             let intake =
-                |q: f64| solve_path(q, &p.intake_orifice, &p.intake_valve, bypass.as_ref(), oil);
+                |q: f64| solve_path(q, &p.intake_orifice, &p.intake_valve, Some(&parallel), oil);
             let base = |q: f64| match p.topology {
                 ValveTopology::Parallel => {
                     solve_path(q, &p.compression_orifice, &p.compression_valve, None, oil)
@@ -753,7 +852,8 @@ impl VsaDamper {
             );
             (el[6], el[7], el[8]) = (o, n, g);
             st.piston_valve_flow_m3_s = -piston.q_valve_m3_s;
-            st.bypass_flow_m3_s = -piston.q_bypass_m3_s;
+            st.bypass_flow_m3_s = -groove_q(&piston);
+            st.control_valve_flow_m3_s = -(piston.q_bypass_m3_s - groove_q(&piston));
             st.foot_valve_flow_m3_s = -q_base;
             st.piston_valve_opening_m = piston.opening_m;
             st.foot_valve_opening_m = foot.opening_m;
@@ -843,6 +943,62 @@ impl Damper for VsaDamper {
     ) -> DamperState {
         self.solve_at(position_m, velocity_m_s, &self.oil_at(oil_temperature_c))
             .state
+    }
+
+    fn evaluate_commanded(
+        &self,
+        position_m: f64,
+        velocity_m_s: f64,
+        oil_temperature_c: f64,
+        command: f64,
+    ) -> DamperState {
+        let oil = self.oil_at(oil_temperature_c);
+        self.solve_commanded(
+            self.bypass_open_fraction(position_m),
+            command,
+            self.gas_pressure_at_pa(position_m, oil.temperature_c),
+            velocity_m_s,
+            &oil,
+        )
+        .state
+    }
+
+    fn has_control_valve(&self) -> bool {
+        self.valve.is_some()
+    }
+
+    /// Brent's method on the command (the hydraulic force falls monotonically as the
+    /// valve opens).
+    fn command_for_force_n(
+        &self,
+        position_m: f64,
+        velocity_m_s: f64,
+        oil_temperature_c: f64,
+        force_n: f64,
+    ) -> f64 {
+        if self.valve.is_none() {
+            return 0.0;
+        }
+        let demand = force_n * velocity_m_s.signum();
+        if velocity_m_s.abs() < MIN_SPEED_M_S || demand <= 0.0 {
+            return 1.0;
+        }
+        let oil = self.oil_at(oil_temperature_c);
+        let phi = self.bypass_open_fraction(position_m);
+        let p_gas = self.params.gas.charge_pressure_pa;
+        let f = |u: f64| {
+            self.solve_commanded(phi, u, p_gas, velocity_m_s, &oil)
+                .hydraulic_force_n
+                .abs()
+                - demand
+        };
+        if f(0.0) <= 0.0 {
+            return 0.0;
+        }
+        if f(1.0) >= 0.0 {
+            return 1.0;
+        }
+        brent(f, 0.0, 1.0, 1e-9, 1e-9)
     }
 
     fn thermal(&self) -> Option<ThermalSpec> {

@@ -75,6 +75,8 @@ pub struct RunInfo {
     pub dt_s: f64,
     /// Duration, s.
     pub duration_s: f64,
+    /// The dampers are semi-active: the time series carries [`CONTROL_COLUMNS`] per corner.
+    pub semi_active: bool,
 }
 
 /// Something that watches a run.
@@ -164,6 +166,19 @@ pub fn build_dampers_hot(
             {
                 Arc::new(TabulatedVsa::new(spec.load_vsa(t0)?, grid))
             }
+            DamperSpec::SemiActive { .. } => {
+                let (ctl, d) = spec.load_semi_active(t0)?;
+                let inner: Arc<dyn Damper> = if exact {
+                    Arc::new(d)
+                } else {
+                    Arc::new(TabulatedVsa::new(d, grid))
+                };
+                Arc::new(crate::control::SemiActiveDamper::new(
+                    damper_label(&spec),
+                    inner,
+                    ctl,
+                ))
+            }
             _ => Arc::from(load_damper(&spec, t0)?),
         };
         cache.push((spec, d.clone()));
@@ -193,6 +208,15 @@ pub fn damper_label(spec: &DamperSpec) -> String {
             }
         }
         DamperSpec::Linear(c) => format!("linear:{c}"),
+        DamperSpec::SemiActive { law, file } => match file {
+            None => format!("semi_active:{law}"),
+            Some(f) => format!(
+                "semi_active:{law}:{}",
+                f.file_stem()
+                    .map(|s| s.to_string_lossy())
+                    .unwrap_or_default()
+            ),
+        },
         DamperSpec::File(p) => p
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -379,6 +403,9 @@ impl Run {
         world.set_floating_pads(false);
         world.set_damper_heat(s.damper_heat);
         world.set_contact_mode(s.tire_contact);
+        if s.ideal_sensors {
+            world.set_ideal_sensors(true);
+        }
         let v0 = s.speed.target_m_s(0.0);
         if !v.is_guided() {
             world.set_forward_speed(v0);
@@ -696,6 +723,7 @@ pub fn run(
         bypass_spans_m: setup.dampers.iter().map(|d| d.bypass_span_m()).collect(),
         dt_s: setup.scenario.dt_s,
         duration_s: setup.scenario.duration_s,
+        semi_active: r.world.is_semi_active(),
     };
     for o in observers.iter_mut() {
         o.observe_init(&info, &r.world, &setup.road)?;
@@ -842,6 +870,27 @@ pub const CORNER_COLUMNS: [&str; 19] = [
     "damper_heat_rejected_j",
 ];
 
+/// Per-corner column suffixes of a semi-active run's controllers, after every
+/// [`CORNER_COLUMNS`] (`<corner>_valve_command`, …), in the order of [`row_into`].
+pub const CONTROL_COLUMNS: [&str; 8] = [
+    "valve_command",
+    "valve_open_fraction",
+    "valve_area_m2",
+    "demanded_force_n",
+    "achieved_force_n",
+    "est_body_velocity_m_s",
+    "est_body_accel_m_s2",
+    "est_damper_velocity_m_s",
+];
+
+/// The controllers' column names of a semi-active run, corner by corner.
+pub fn control_columns(corners: &[CornerId]) -> Vec<String> {
+    corners
+        .iter()
+        .flat_map(|id| CONTROL_COLUMNS.map(|s| format!("{}_{s}", id.as_str())))
+        .collect()
+}
+
 /// One CSV row of a sample.
 pub fn row(s: &Sample) -> Vec<f64> {
     let mut r = Vec::new();
@@ -888,6 +937,20 @@ pub fn row_into(s: &Sample, r: &mut Vec<f64>) {
             c.damper.cavitating,
             c.damper_thermal.map_or(0.0, |t| t.heat_rejected_j),
         ]);
+    }
+    for c in &s.corners {
+        if let Some(k) = &c.control {
+            r.extend([
+                k.valve_command,
+                k.valve_open_fraction,
+                k.valve_area_m2,
+                k.demanded_force_n,
+                k.achieved_force_n,
+                k.est_body_velocity_m_s,
+                k.est_body_accel_m_s2,
+                k.est_damper_velocity_m_s,
+            ]);
+        }
     }
 }
 
@@ -945,7 +1008,11 @@ impl Observer for CsvObserver {
         _r: &dyn Road,
     ) -> anyhow::Result<()> {
         // Column names are identifiers (no separators or quotes): written as they are.
-        writeln!(self.writer, "{}", columns(&info.corners).join(","))?;
+        let mut cols = columns(&info.corners);
+        if info.semi_active {
+            cols.extend(control_columns(&info.corners));
+        }
+        writeln!(self.writer, "{}", cols.join(","))?;
         Ok(())
     }
     fn observe_step(&mut self, s: &Sample, _w: &VehicleWorld) -> anyhow::Result<()> {

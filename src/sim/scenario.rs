@@ -33,6 +33,8 @@ struct RawScenario {
     csv_rate_hz: f64,
     #[serde(default)]
     exact_damper: bool,
+    #[serde(default)]
+    ideal_sensors: bool,
     #[serde(default = "default_ambient")]
     ambient_temp_c: f64,
     #[serde(default)]
@@ -195,6 +197,9 @@ pub struct Scenario {
     pub csv_rate_hz: f64,
     /// Use the exact damper solve instead of the tabulated fast path.
     pub exact_damper: bool,
+    /// Semi-active controllers see the true motion instead of their sensors' estimate
+    /// (key `ideal_sensors`, default false).
+    pub ideal_sensors: bool,
     /// The dampers' oil temperature: ambient air, start, heat and convection on or off
     /// (keys `ambient_temp_c`, default 20; `oil_temp_start_c`, default ambient;
     /// `damper_heat`, default true; `damper_convection`, default true).
@@ -814,6 +819,7 @@ impl Scenario {
             },
             csv_rate_hz: csv_rate,
             exact_damper: raw.exact_damper,
+            ideal_sensors: raw.ideal_sensors,
             damper_heat: {
                 let ambient = range(
                     "ambient_temp_c",

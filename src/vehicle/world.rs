@@ -9,7 +9,10 @@
 //!
 //! One step is a fixed pipeline of named stages ([`VehicleWorld::step`] reads as this list):
 //! 1. `set_steering`: the road-wheel angle of each steered corner;
-//! 2. `suspension_forces`: per corner, the prismatic joint's travel and rate give the
+//! 2. `suspension_forces`: per corner (for a semi-active damper, after its
+//!    `semi_active_control`: the sensors read the corner's motion, the controller at its
+//!    own rate sets the valve command, the actuator moves the valve; [`crate::control`]),
+//!    the prismatic joint's travel and rate give the
 //!    wheel travel, and with it the spring, bump/rebound-stop and damper forces as
 //!    generalised forces along the travel (motion ratios constant for a slider, from the
 //!    linkage's table for a corner that follows its hardpoints, whose joint runs along the
@@ -110,6 +113,9 @@ pub struct CornerOutput {
     pub wheel_center_m: [f64; 3],
     /// Power dissipated by the damper (hydraulic force × velocity), W.
     pub damper_power_w: f64,
+    /// The semi-active controller's step (valve command and area, demanded and achieved
+    /// force, its estimates); `None` for a passive damper.
+    pub control: Option<crate::control::ControlOutput>,
     /// The damper's thermal state after the step (oil temperature, energy and heat so
     /// far); `None` for dampers without a thermal model or with it off.
     pub damper_thermal: Option<ThermalState>,
@@ -196,6 +202,13 @@ struct Corner {
     rolling_radius_m: f64,
     /// The damper's lumped thermal model and state, when it has one and it is on.
     thermal: Option<(ThermalSpec, ThermalState)>,
+    /// The semi-active damper's controller, sensors and actuator.
+    control: Option<crate::control::CornerController>,
+    /// The chassis' velocity at the suspension's anchor at the last step (the
+    /// accelerometer's motion), world, m/s.
+    prev_anchor_velocity_w: Option<DVec3>,
+    /// The damper's own oil temperature (without the heat model), °C.
+    own_oil_c: f64,
 }
 
 /// How the dampers' oil temperature evolves in a run.
@@ -421,12 +434,17 @@ impl VehicleWorld {
                     steer,
                     wheel,
                     steer_rad: 0.0,
-                    damper,
+                    damper: damper.clone(),
                     damper_center_m: center,
                     cfg_index: i,
                     tire_state: TireState::default(),
                     rolling_radius_m: c.tire.unloaded_radius_m,
                     thermal: None,
+                    control: damper
+                        .semi_active()
+                        .map(|s| crate::control::CornerController::new(s, i as u64)),
+                    prev_anchor_velocity_w: None,
+                    own_oil_c: damper.evaluate(center, 0.0).oil_temperature_c,
                 }
             })
             .collect();
@@ -474,6 +492,21 @@ impl VehicleWorld {
             contact_mode: ContactMode::default(),
             floating_pads: false,
         }
+    }
+
+    /// Semi-active dampers' controllers see the true motion (`ideal_sensors = true`)
+    /// instead of their sensors' estimate.
+    pub fn set_ideal_sensors(&mut self, ideal: bool) {
+        for c in &mut self.corners {
+            if let Some(ctl) = &mut c.control {
+                ctl.set_ideal_sensors(ideal);
+            }
+        }
+    }
+
+    /// Does any corner carry a semi-active controller?
+    pub fn is_semi_active(&self) -> bool {
+        self.corners.iter().any(|c| c.control.is_some())
     }
 
     /// Chassis body.
@@ -604,6 +637,8 @@ impl VehicleWorld {
     /// travel and rate, applied between chassis and carrier along the joint axis; returns
     /// the corner's output so far and what the anti-roll bar needs.
     fn suspension_forces(&mut self, ci: usize) -> (CornerOutput, ArbCorner) {
+        let dt = self.world.integration_parameters.dt;
+        let time_s = self.time_s;
         let bodies = &mut self.world.bodies;
         let c = &mut self.corners[ci];
         let cfg = &self.config.corners[c.cfg_index];
@@ -647,9 +682,40 @@ impl VehicleWorld {
         c.wheel_pose = c.compute_wheel_frame();
         let x_d = c.damper_center_m + cfg.piston_offset_m - damper_stroke;
         let v_d = -mr_d * sd;
-        let ds = match &c.thermal {
-            Some((_, t)) => c.damper.evaluate_at_temperature(x_d, v_d, t.temperature_c),
-            None => c.damper.evaluate(x_d, v_d),
+        let (ds, control) = match &mut c.control {
+            // Stage 2a, `semi_active_control`: the corner's true motion to the sensors;
+            // the controller's valve position sets the damper's force.
+            Some(ctl) => {
+                let v_anchor = bodies[b1].velocity_at_point(anchor);
+                let acc = c
+                    .prev_anchor_velocity_w
+                    .map_or(DVec3::ZERO, |p| (v_anchor - p) / dt);
+                c.prev_anchor_velocity_w = Some(v_anchor);
+                let up_b = *bodies[b1].rotation() * DVec3::Z;
+                let g = 9.81;
+                let motion = crate::control::TrueMotion {
+                    time_s,
+                    body_velocity_m_s: v_anchor.z,
+                    body_accel_m_s2: acc.z,
+                    accelerometer_m_s2: (acc + DVec3::Z * g).dot(up_b) - g,
+                    damper_position_m: x_d,
+                    damper_velocity_m_s: v_d,
+                    motion_ratio: mr_d,
+                };
+                let t = c
+                    .thermal
+                    .as_ref()
+                    .map_or(c.own_oil_c, |(_, t)| t.temperature_c);
+                let (ds, out) = ctl.step(&motion, dt, &*c.damper, t);
+                (ds, Some(out))
+            }
+            None => (
+                match &c.thermal {
+                    Some((_, t)) => c.damper.evaluate_at_temperature(x_d, v_d, t.temperature_c),
+                    None => c.damper.evaluate(x_d, v_d),
+                },
+                None,
+            ),
         };
         let spring = cfg.spring_preload_n + cfg.spring_rate_n_m * spring_stroke;
         let stop = cfg.stops.force_n(s);
@@ -669,6 +735,7 @@ impl VehicleWorld {
             stop_force_n: stop,
             suspension_force_n: f_travel,
             damper_power_w: (ds.force_n - ds.gas_force_n) * v_d,
+            control,
             ..CornerOutput::default()
         };
         (co, (s, axis * per_joint, p2, b1, b2))
