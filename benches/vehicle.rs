@@ -4,7 +4,8 @@
 //! vsasim step stands on); and three reference rapier worlds built here, to say what the
 //! floor is made of: one body alone, one body with four bodies on prismatic impulse joints,
 //! and the same four on multibody (reduced-coordinate) joints. Run with
-//! `cargo bench --bench vehicle`.
+//! `cargo bench --bench vehicle`. `full_car_step_semi_active_*`: the full car with
+//! semi-active dampers, their controllers, sensors and actuators.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -67,13 +68,17 @@ fn reference_world(joints: Joints) -> PhysicsWorld {
 }
 
 fn setup(name: &str) -> RunSetup {
+    setup_with(name, None)
+}
+
+fn setup_with(name: &str, damper: Option<&str>) -> RunSetup {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let sc = Scenario::load(
         &root.join(format!("scenarios/{name}.toml")),
         &["settle_s=0.5".into()],
     )
     .unwrap();
-    RunSetup::load(sc, None).unwrap()
+    RunSetup::load(sc, damper).unwrap()
 }
 
 fn bench(c: &mut Criterion) {
@@ -82,6 +87,17 @@ fn bench(c: &mut Criterion) {
         ("quarter_car_step", "quarter_car_iso_c"),
     ] {
         let s = setup(name);
+        let mut run = Run::start(&s).unwrap();
+        c.bench_function(label, |b| b.iter(|| black_box(run.step(&s).unwrap())));
+    }
+    // The full car with semi-active dampers (the VSA's valve as a table axis, per corner
+    // the sensors, the estimator, the controller at 500 Hz and the actuator): against
+    // `full_car_step` (the position-sensitive VSA), the cost of the control stage.
+    for (label, damper) in [
+        ("full_car_step_semi_active_skyhook", "semi_active:skyhook"),
+        ("full_car_step_semi_active_mixed", "semi_active:mixed"),
+    ] {
+        let s = setup_with("comfort_iso_b_60kph", Some(damper));
         let mut run = Run::start(&s).unwrap();
         c.bench_function(label, |b| b.iter(|| black_box(run.step(&s).unwrap())));
     }

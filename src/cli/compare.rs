@@ -24,7 +24,8 @@ pub struct CompareArgs {
     /// Where the suite's scenario files are.
     #[arg(long, default_value = "scenarios")]
     scenarios_dir: PathBuf,
-    /// Dampers to compare, comma-separated (vsa, passive_soft, passive_hard, linear:N, files).
+    /// Dampers to compare, comma-separated (vsa, passive_soft, passive_hard, linear:N,
+    /// semi_active:LAW[:FILE], files).
     #[arg(
         long,
         value_delimiter = ',',

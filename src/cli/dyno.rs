@@ -43,8 +43,9 @@ pub enum ModeArg {
 
 #[derive(Debug, Args)]
 pub struct Common {
-    /// Damper: vsa, passive_soft, passive_hard, linear:N_S_PER_M, MODE:FILE.toml, or a
-    /// damper .toml / F–V .csv file.
+    /// Damper: vsa, passive_soft, passive_hard, linear:N_S_PER_M, MODE:FILE.toml,
+    /// semi_active:LAW[:FILE] (its valve set by --command), or a damper .toml / F–V .csv
+    /// file.
     damper: String,
     /// Oil temperature, °C.
     #[arg(long, default_value_t = DEFAULT_OIL_TEMP_C, allow_negative_numbers = true)]
@@ -70,6 +71,10 @@ pub struct FvArgs {
     /// Test velocities, m/s, comma-separated [default: 0.05–0.8].
     #[arg(long, value_delimiter = ',')]
     velocities_m_s: Option<Vec<f64>>,
+    /// Valve commands of a semi-active damper (0 hardest … 1 softest), comma-separated:
+    /// one F–V curve each (`fv.csv` gains a `command` column).
+    #[arg(long, value_delimiter = ',')]
+    command: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Args)]
@@ -121,6 +126,10 @@ pub struct MapArgs {
     /// Number of velocities.
     #[arg(long, default_value_t = 61)]
     velocities: usize,
+    /// Valve commands of a semi-active damper (0 hardest … 1 softest), comma-separated:
+    /// one map each (`map.csv` gains a `command` column).
+    #[arg(long, value_delimiter = ',')]
+    command: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Args)]
@@ -165,6 +174,28 @@ fn load_vsa(common: &Common) -> anyhow::Result<VsaDamper> {
     check_temp(common.oil_temp_c)?;
     let spec: DamperSpec = common.damper.parse()?;
     Ok(spec.load_vsa(common.oil_temp_c)?)
+}
+
+/// The `--command` list, checked against the damper (it needs a controllable valve).
+fn commands(c: &Option<Vec<f64>>, damper: &dyn Damper) -> anyhow::Result<Option<Vec<f64>>> {
+    let Some(c) = c else {
+        return Ok(None);
+    };
+    if !damper.has_control_valve() {
+        anyhow::bail!(
+            "--command: {} has no controllable valve (use a semi_active:LAW damper, whose file has a [control_valve])",
+            damper.name()
+        );
+    }
+    if let Some(u) = c.iter().find(|u| !(0.0..=1.0).contains(*u)) {
+        anyhow::bail!(
+            "--command {u}: a valve command is its open fraction, 0 (hardest) to 1 (softest)"
+        );
+    }
+    if c.is_empty() || c.len() > 50 {
+        anyhow::bail!("--command takes 1 to 50 values");
+    }
+    Ok(Some(c.clone()))
 }
 
 fn velocities(v: &Option<Vec<f64>>) -> anyhow::Result<Vec<f64>> {
@@ -213,6 +244,9 @@ fn fv(a: &FvArgs) -> anyhow::Result<()> {
     crate::damper::check_stroke(damper.as_ref(), center, stroke)
         .map_err(|e| anyhow::anyhow!("--stroke-mm {stroke_mm}: {e}"))?;
     let vs = velocities(&a.velocities_m_s)?;
+    if let Some(cmds) = commands(&a.command, damper.as_ref())? {
+        return fv_family(a, damper.as_ref(), center, stroke, &vs, &cmds);
+    }
     let out = ensure_dir(&a.common.out)?;
     let pts = fv_curve(damper.as_ref(), center, stroke, &vs);
     write_csv(
@@ -250,6 +284,77 @@ fn fv(a: &FvArgs) -> anyhow::Result<()> {
             p.velocity_m_s, p.rebound_force_n, p.compression_force_n
         );
     }
+    println!(
+        "wrote {} and {}",
+        out.join("fv.csv").display(),
+        out.join("fv.png").display()
+    );
+    Ok(())
+}
+
+/// `dyno fv --command`: one F–V curve per valve command.
+fn fv_family(
+    a: &FvArgs,
+    damper: &dyn Damper,
+    center: f64,
+    stroke: f64,
+    vs: &[f64],
+    cmds: &[f64],
+) -> anyhow::Result<()> {
+    let out = ensure_dir(&a.common.out)?;
+    let mut rows = Vec::new();
+    let mut series = Vec::new();
+    println!(
+        "F–V family of {} (centre {:.1} mm, stroke {:.0} mm, oil {:.0} °C), gas-compensated",
+        damper.name(),
+        center * 1e3,
+        stroke * 1e3,
+        a.common.oil_temp_c
+    );
+    println!(
+        "{:>8} {:>10} {:>12} {:>14}",
+        "command", "v [m/s]", "rebound [N]", "compression [N]"
+    );
+    for &u in cmds {
+        let d = crate::damper::FixedCommand {
+            inner: damper,
+            command: u,
+            oil_temperature_c: a.common.oil_temp_c,
+            name: format!("command {u}"),
+        };
+        let pts = fv_curve(&d, center, stroke, vs);
+        for p in &pts {
+            println!(
+                "{u:8.3} {:10.3} {:12.1} {:14.1}",
+                p.velocity_m_s, p.rebound_force_n, p.compression_force_n
+            );
+            rows.push(vec![
+                u,
+                p.velocity_m_s,
+                p.rebound_force_n,
+                p.compression_force_n,
+            ]);
+        }
+        series.push(Series::new(format!("command {u}"), fv_signed(&pts)));
+    }
+    write_csv(
+        &out.join("fv.csv"),
+        &[
+            "command",
+            "velocity_m_s",
+            "rebound_force_n",
+            "compression_force_n",
+        ],
+        rows,
+    )?;
+    line_plot(
+        &out.join("fv.png"),
+        &format!("F–V by valve command: {}", damper.name()),
+        "velocity [m/s] (compression negative)",
+        "damping force [N] (gas-compensated)",
+        &series,
+        &[],
+    )?;
     println!(
         "wrote {} and {}",
         out.join("fv.csv").display(),
@@ -541,6 +646,56 @@ fn map(a: &MapArgs) -> anyhow::Result<()> {
         .map_err(|e| anyhow::anyhow!("--position-min-mm/--position-max-mm: {e}"))?;
     let xs = linspace(pmin, pmax, a.positions);
     let vs = linspace(-a.max_velocity_m_s, a.max_velocity_m_s, a.velocities);
+    if let Some(cmds) = commands(&a.command, damper.as_ref())? {
+        let out = ensure_dir(&a.common.out)?;
+        let mut rows = Vec::new();
+        let mut series = Vec::new();
+        let x_mid = 0.5 * (pmin + pmax);
+        for &u in &cmds {
+            let d = crate::damper::FixedCommand {
+                inner: damper.as_ref(),
+                command: u,
+                oil_temperature_c: a.common.oil_temp_c,
+                name: format!("command {u}"),
+            };
+            rows.extend(
+                force_map(&d, &xs, &vs)
+                    .into_iter()
+                    .map(|(x, v, f)| vec![u, x, v, f]),
+            );
+            series.push(Series::new(
+                format!("command {u}"),
+                vs.iter().map(|&v| (v, d.force_n(x_mid, v))).collect(),
+            ));
+        }
+        let path = out.join("map.csv");
+        write_csv(
+            &path,
+            &["command", "position_m", "velocity_m_s", "force_n"],
+            rows,
+        )?;
+        line_plot(
+            &out.join("map.png"),
+            &format!(
+                "Force against velocity by valve command at {:.1} mm: {}",
+                x_mid * 1e3,
+                damper.name()
+            ),
+            "velocity [m/s]",
+            "force [N]",
+            &series,
+            &[],
+        )?;
+        println!(
+            "map of {} at commands {:?}: {} positions × {} velocities, long format command,position_m,velocity_m_s,force_n\nwrote {}",
+            damper.name(),
+            cmds,
+            a.positions,
+            a.velocities,
+            path.display()
+        );
+        return Ok(());
+    }
     let grid = force_map(damper.as_ref(), &xs, &vs);
     let out = ensure_dir(&a.common.out)?;
     let path = out.join("map.csv");

@@ -69,6 +69,8 @@ pub struct Actuator {
     /// The valve's open fraction and its rate (second order).
     position: f64,
     rate_1_s: f64,
+    /// The first-order lag's factor `1 − e^(−dt/τ)` for the last step's `dt`.
+    factor: (f64, f64),
 }
 
 impl Actuator {
@@ -80,6 +82,7 @@ impl Actuator {
             input: command,
             position: command,
             rate_1_s: 0.0,
+            factor: (f64::NAN, 0.0),
         }
     }
 
@@ -103,8 +106,14 @@ impl Actuator {
             Lag::Instant => self.position = self.input,
             Lag::FirstOrder { time_constant_s } => {
                 // Exact for a held input.
-                let a = 1.0 - (-dt_s / time_constant_s).exp();
-                self.position += a * (self.input - self.position);
+                if (self.factor.0 - dt_s).abs() > 0.0 || self.factor.0.is_nan() {
+                    self.factor = (dt_s, 1.0 - (-dt_s / time_constant_s).exp());
+                }
+                self.position += self.factor.1 * (self.input - self.position);
+                // Settled: on the command itself (a billionth of the range away).
+                if (self.input - self.position).abs() < 1e-9 {
+                    self.position = self.input;
+                }
             }
             Lag::SecondOrder {
                 natural_frequency_hz,
@@ -142,10 +151,10 @@ mod tests {
         for i in 1..=400 {
             let t = i as f64 * dt;
             let u = a.step(t, dt);
-            let expect = if t < 0.002 {
+            let expect = if t < 0.002 - 1e-12 {
                 0.0
             } else {
-                1.0 - (-(t - 0.002 - dt).max(0.0) / 0.005).exp()
+                1.0 - (-(t - 0.002 + dt) / 0.005).exp()
             };
             assert!((u - expect).abs() < 0.03, "t = {t}: {u} vs {expect}");
             if t90.is_none() && u >= 0.9 {

@@ -122,6 +122,8 @@ pub struct CornerSensors {
     /// Last height sample and the filtered derivative.
     height_m: Option<f64>,
     rate_m_s: f64,
+    /// The second normal sample of the last Box–Muller pair.
+    spare: Option<f64>,
 }
 
 impl CornerSensors {
@@ -137,14 +139,21 @@ impl CornerSensors {
             velocity_m_s: 0.0,
             height_m: None,
             rate_m_s: 0.0,
+            spare: None,
         }
     }
 
-    /// A standard normal sample (Box–Muller).
+    /// A standard normal sample (Box–Muller, both of each pair used).
     fn gauss(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
         let u1: f64 = 1.0 - self.rng.random::<f64>();
         let u2: f64 = self.rng.random::<f64>();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (sin, cos) = (std::f64::consts::TAU * u2).sin_cos();
+        self.spare = Some(r * sin);
+        r * cos
     }
 
     /// Sample whichever sensor is due at `m.time_s` and update the estimate.

@@ -216,6 +216,38 @@ pub trait Damper: Send + Sync {
     }
 }
 
+/// A damper with a controllable valve held at one command (the dyno's `--command`): every
+/// evaluation is [`Damper::evaluate_commanded`] at that command, at `oil_temperature_c`.
+pub struct FixedCommand<'a> {
+    /// The damper.
+    pub inner: &'a dyn Damper,
+    /// Valve command, 0 (hardest) to 1 (softest).
+    pub command: f64,
+    /// Oil temperature, °C.
+    pub oil_temperature_c: f64,
+    /// Name for reports.
+    pub name: String,
+}
+
+impl Damper for FixedCommand<'_> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn evaluate(&self, x: f64, v: f64) -> DamperState {
+        self.inner
+            .evaluate_commanded(x, v, self.oil_temperature_c, self.command)
+    }
+    fn evaluate_at_temperature(&self, x: f64, v: f64, t: f64) -> DamperState {
+        self.inner.evaluate_commanded(x, v, t, self.command)
+    }
+    fn bypass_span_m(&self) -> Option<(f64, f64)> {
+        self.inner.bypass_span_m()
+    }
+    fn travel_range_m(&self) -> Option<(f64, f64)> {
+        self.inner.travel_range_m()
+    }
+}
+
 /// Check that a stroke of `stroke_m` centred on `center_m` stays within the damper's
 /// travel; the error says the limit.
 pub fn check_stroke(d: &dyn Damper, center_m: f64, stroke_m: f64) -> Result<(), String> {

@@ -312,11 +312,18 @@ impl TabulatedVsa {
             let cu = command.clamp(0.0, 1.0).sqrt() * (self.nc - 1) as f64;
             let m = (cu as usize).min(self.nc - 2);
             let wc = cu - m as f64;
-            let (a, b) = (
-                self.at_command_node(m, wts),
-                self.at_command_node(m + 1, wts),
-            );
-            let c = [a[0] + wc * (b[0] - a[0]), a[1] + wc * (b[1] - a[1])];
+            // A command on a node (the valve at either end) reads that node alone.
+            let c = if wc <= 0.0 {
+                self.at_command_node(m, wts)
+            } else if wc >= 1.0 {
+                self.at_command_node(m + 1, wts)
+            } else {
+                let (a, b) = (
+                    self.at_command_node(m, wts),
+                    self.at_command_node(m + 1, wts),
+                );
+                [a[0] + wc * (b[0] - a[0]), a[1] + wc * (b[1] - a[1])]
+            };
             return (c[0].copysign(velocity_m_s), c[1]);
         }
         let n = self.grid.speed_intervals;
