@@ -282,6 +282,14 @@ impl TabulatedVsa {
                 let (a, b) = (data[base], data[base + 1]);
                 [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
             };
+            // An open fraction on a node (the grooves shut or open beside the valve)
+            // reads that row alone.
+            if w <= 0.0 {
+                return row(j);
+            }
+            if w >= 1.0 {
+                return row(j + 1);
+            }
             let (r0, r1) = (row(j), row(j + 1));
             [r0[0] * (1.0 - w) + r1[0] * w, r0[1] * (1.0 - w) + r1[1] * w]
         };
