@@ -231,3 +231,77 @@ fn paper_reproduces_every_figure() {
         );
     }
 }
+
+/// `dyno fv --command`: one curve per valve command, `command` the leading column; the
+/// shut valve's curve is `dyno fv passive_hard`'s (the semi-active damper's hardest end
+/// is that damper), and the rebound force falls as the valve opens. A damper without a
+/// controllable valve refuses the flag.
+#[test]
+fn fv_family_over_the_valve_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("sa"), dir.path().join("hard"));
+    let vs = "0.1,0.52";
+    vsasim(&[
+        "dyno",
+        "fv",
+        "semi_active:skyhook",
+        "--mode",
+        "hard",
+        "--command",
+        "0,0.5,1",
+        "--velocities-m-s",
+        vs,
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    vsasim(&[
+        "dyno",
+        "fv",
+        "passive_hard",
+        "--mode",
+        "hard",
+        "--velocities-m-s",
+        vs,
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    let rows = |p: &Path| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect()
+    };
+    assert_eq!(
+        header(&a.join("fv.csv")),
+        "command,velocity_m_s,rebound_force_n,compression_force_n"
+    );
+    let (sa, hard) = (rows(&a.join("fv.csv")), rows(&b.join("fv.csv")));
+    assert_eq!(sa.len(), 6);
+    for (s, h) in sa[..2].iter().zip(&hard) {
+        assert!(
+            (s[2] - h[1]).abs() < 1e-6 && (s[3] - h[2]).abs() < 1e-6,
+            "{s:?} {h:?}"
+        );
+    }
+    // Rebound at 0.52 m/s: command 0, 0.5, 1.
+    assert!(sa[1][2] > sa[3][2] && sa[3][2] > sa[5][2], "{sa:?}");
+    let out = Command::new(env!("CARGO_BIN_EXE_vsasim"))
+        .args([
+            "dyno",
+            "fv",
+            "vsa",
+            "--mode",
+            "hard",
+            "--command",
+            "0.5",
+            "--out",
+        ])
+        .arg(dir.path().join("x"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no controllable valve"));
+}
