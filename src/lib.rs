@@ -26,6 +26,7 @@ pub mod plot;
 pub mod procedure;
 pub mod road;
 pub mod sim;
+pub mod sweep;
 pub mod telemetry;
 pub mod tire;
 pub mod vehicle;

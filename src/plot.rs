@@ -258,13 +258,20 @@ fn draw_bars(
         .filter(|v| v.is_finite())
         .fold(0.0f64, f64::max)
         * 1.15;
+    // Negative bars (a correlation, a change) hang below a zero line.
+    let ymin = series
+        .iter()
+        .flat_map(|s| s.1.iter().copied())
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, f64::min)
+        * 1.15;
     let n = categories.len().max(1) as f64;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 24))
         .margin(15)
         .x_label_area_size(90)
         .y_label_area_size(70)
-        .build_cartesian_2d(0.0..n, 0.0..ymax.max(1e-9))?;
+        .build_cartesian_2d(0.0..n, ymin..ymax.max(ymin + 1e-9))?;
     chart
         .configure_mesh()
         .disable_x_mesh()
@@ -281,7 +288,7 @@ fn draw_bars(
         ),
     );
     for (i, name) in categories.iter().enumerate() {
-        let (px, py) = chart.backend_coord(&(i as f64 + 0.5, 0.0));
+        let (px, py) = chart.backend_coord(&(i as f64 + 0.5, ymin));
         let (head, tail) = match name.find(" [") {
             Some(k) => (&name[..k], &name[k + 1..]),
             None => (name.as_str(), ""),
@@ -333,4 +340,65 @@ fn wrap(text: &str, width: usize) -> Vec<String> {
         }
     }
     lines
+}
+
+/// Points of each cloud as dots and each line as a polyline, into a PNG at `path` (an
+/// objective scatter with its Pareto front drawn through it).
+pub fn scatter_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    clouds: &[Series],
+    lines: &[Series],
+) -> anyhow::Result<()> {
+    crate::output::write_with(path, |p| {
+        register_font();
+        let root = BitMapBackend::new(p, (1000, 700)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let all = || clouds.iter().chain(lines).flat_map(|s| s.points.iter());
+        let (x0, x1) = range(all().map(|q| q.0));
+        let (y0, y1) = range(all().map(|q| q.1));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 24))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style(("sans-serif", 15))
+            .draw()?;
+        for (i, s) in clouds.iter().enumerate() {
+            let c = COLORS[i % COLORS.len()];
+            chart
+                .draw_series(
+                    s.points
+                        .iter()
+                        .filter(|q| q.0.is_finite() && q.1.is_finite())
+                        .map(|q| Circle::new(*q, 5, c.mix(0.75).filled())),
+                )?
+                .label(s.label.clone())
+                .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+        }
+        for (i, s) in lines.iter().enumerate() {
+            let c = COLORS[(i + clouds.len()) % COLORS.len()];
+            chart
+                .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))?
+                .label(s.label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+            chart.draw_series(
+                s.points
+                    .iter()
+                    .map(|q| Circle::new(*q, 8, c.stroke_width(2))),
+            )?;
+        }
+        draw_legend(&mut chart)?;
+        root.present()?;
+        Ok(())
+    })
 }

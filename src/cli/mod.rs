@@ -8,6 +8,7 @@ mod metrics;
 mod procedure;
 mod shim;
 mod sim;
+mod sweep;
 mod telemetry;
 mod tire;
 
@@ -54,6 +55,10 @@ enum Command {
     /// then the sine with dwell series).
     #[command(subcommand)]
     Procedure(procedure::ProcedureCommand),
+    /// Design studies: plan a study's cases, run them (all cores, or one shard of a job
+    /// array), report the merged results and the Pareto-optimal designs.
+    #[command(subcommand)]
+    Sweep(sweep::SweepCommand),
 }
 
 /// Parse the command line and run it.
@@ -84,6 +89,7 @@ fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::Metrics(c) => metrics::run(&c),
         Command::Tire(c) => tire::run(&c),
         Command::Procedure(c) => procedure::run(&c),
+        Command::Sweep(c) => sweep::run(&c),
     }
 }
 

@@ -140,13 +140,6 @@ pub fn build_dampers_hot(
     exact: bool,
     heat: &crate::vehicle::DamperHeat,
 ) -> Result<Vec<Arc<dyn Damper>>, VehicleError> {
-    let t0 = heat.initial_oil_c;
-    let grid = TableGrid {
-        temperature_range_c: heat
-            .enabled
-            .then(|| (heat.ambient_c.min(t0), scenario::MAX_OIL_TEMP_C)),
-        ..TableGrid::default()
-    };
     let mut cache: Vec<(DamperSpec, Arc<dyn Damper>)> = Vec::new();
     let mut out = Vec::new();
     for c in &vehicle.corners {
@@ -155,22 +148,38 @@ pub fn build_dampers_hot(
             out.push(d.clone());
             continue;
         }
-        let d: Arc<dyn Damper> = match &spec {
-            DamperSpec::Vsa { .. } if !exact => {
-                Arc::new(TabulatedVsa::new(spec.load_vsa(t0)?, grid))
-            }
-            DamperSpec::File(p)
-                if !exact && p.extension().is_some_and(|e| e == "toml") && is_vsa_file(p) =>
-            {
-                Arc::new(TabulatedVsa::new(spec.load_vsa(t0)?, grid))
-            }
-            _ => Arc::from(load_damper(&spec, t0)?),
-        };
+        let d = build_damper(&spec, exact, heat)?;
         cache.push((spec, d.clone()));
         out.push(d);
     }
     vehicle.check_stroke(&out)?;
     Ok(out)
+}
+
+/// One damper of [`build_dampers_hot`] (without the vehicle's stroke check): a VSA as its
+/// table over the temperatures `heat` can reach unless `exact`, any other damper as it is.
+/// A pure function of its inputs, so that a sweep can build each variant once and share it.
+pub fn build_damper(
+    spec: &DamperSpec,
+    exact: bool,
+    heat: &crate::vehicle::DamperHeat,
+) -> Result<Arc<dyn Damper>, VehicleError> {
+    let t0 = heat.initial_oil_c;
+    let grid = TableGrid {
+        temperature_range_c: heat
+            .enabled
+            .then(|| (heat.ambient_c.min(t0), scenario::MAX_OIL_TEMP_C)),
+        ..TableGrid::default()
+    };
+    Ok(match spec {
+        DamperSpec::Vsa { .. } if !exact => Arc::new(TabulatedVsa::new(spec.load_vsa(t0)?, grid)),
+        DamperSpec::File(p)
+            if !exact && p.extension().is_some_and(|e| e == "toml") && is_vsa_file(p) =>
+        {
+            Arc::new(TabulatedVsa::new(spec.load_vsa(t0)?, grid))
+        }
+        _ => Arc::from(load_damper(spec, t0)?),
+    })
 }
 
 fn is_vsa_file(p: &Path) -> bool {

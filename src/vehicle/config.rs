@@ -529,8 +529,13 @@ impl VehicleConfig {
 
     /// Load `vehicle.toml` and its URDF, dampers and tyres.
     pub fn load(path: &Path) -> Result<Self, VehicleError> {
-        let text = crate::input::read_text(path)?;
-        let raw: RawVehicle = crate::input::parse_toml(path, &text)?;
+        Self::parse(&crate::input::read_text(path)?, path)
+    }
+
+    /// [`VehicleConfig::load`] from the text of a `vehicle.toml` (e.g. one with a sweep's
+    /// overrides applied); `path` names it in errors and anchors its relative files.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, VehicleError> {
+        let raw: RawVehicle = crate::input::parse_toml(path, text)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let bad = |element: &str, value: String, reason: &str| {
             VehicleError::Input(InputError::BadElement {
