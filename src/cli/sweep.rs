@@ -48,6 +48,10 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Keep every case's time series as DIR/timeseries/<case id>.csv (by default only the
+    /// metrics are kept: a worker's memory does not grow with the runs).
+    #[arg(long)]
+    timeseries: bool,
 }
 
 #[derive(Debug, Args)]
@@ -113,6 +117,7 @@ fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
             threads,
             retry_failed: a.retry_failed,
             progress: !a.quiet,
+            timeseries: a.timeseries,
         },
     )?;
     let ran = s.ok + s.failed;

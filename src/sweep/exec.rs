@@ -188,7 +188,14 @@ fn variant_file(
 
 /// Run one case with `caches`: its metrics (as `metrics.json` would hold them, less the wall
 /// time and real-time factor, which go to the timing) and its timing.
-pub fn run_case(dir: &Path, case: &Case, caches: &Caches) -> anyhow::Result<(Value, CaseTiming)> {
+/// With `timeseries`, the run's `timeseries.csv` is written to `DIR/timeseries/<id>.csv`
+/// (otherwise nothing of the run is kept but its metrics).
+pub fn run_case(
+    dir: &Path,
+    case: &Case,
+    caches: &Caches,
+    timeseries: bool,
+) -> anyhow::Result<(Value, CaseTiming)> {
     let t0 = Instant::now();
     let mut build_s = 0.0;
     let mut in_caches_s = 0.0;
@@ -336,7 +343,17 @@ pub fn run_case(dir: &Path, case: &Case, caches: &Caches) -> anyhow::Result<(Val
     };
     let setup_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let r = crate::sim::run(&setup, &mut [], false)?;
+    let r = if timeseries {
+        let p = dir.join("timeseries").join(format!("{}.csv", case.id));
+        std::fs::create_dir_all(p.parent().unwrap_or(dir))?;
+        let mut csv =
+            crate::sim::CsvObserver::new(&p, setup.scenario.csv_rate_hz, setup.scenario.dt_s)?;
+        let r = crate::sim::run(&setup, &mut [&mut csv], false)?;
+        csv.commit()?;
+        r
+    } else {
+        crate::sim::run(&setup, &mut [], false)?
+    };
     let mut metrics = crate::sim::report::run_metrics(&setup, &r);
     let simulate_s = t1.elapsed().as_secs_f64();
     if let Some(m) = metrics.as_object_mut() {
@@ -367,6 +384,8 @@ pub struct RunOptions {
     pub retry_failed: bool,
     /// Show a progress bar (on a terminal).
     pub progress: bool,
+    /// Keep each case's time series (`DIR/timeseries/<id>.csv`).
+    pub timeseries: bool,
 }
 
 /// What a `sweep run` did.
@@ -472,7 +491,7 @@ pub fn run(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
         mine.par_iter().with_max_len(1).for_each(|case| {
             let start = Instant::now();
             let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                run_case(dir, case, &caches)
+                run_case(dir, case, &caches, opts.timeseries)
             }));
             let (status, error, metrics, mut t) = match outcome {
                 Ok(Ok((m, t))) => ("ok", Value::Null, m, t),
