@@ -441,21 +441,23 @@ pub fn run(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
         .map(|(_, c)| c)
         .collect();
     let shard_cases = mine.len();
-    // Leftovers of an interrupted run of this shard's cases (never another shard's: its
-    // writer may be running).
-    for c in &mine {
-        let dest = result_path(dir, &c.id);
-        let name = format!("{}.json", c.id);
-        if let Ok(entries) = std::fs::read_dir(&rdir) {
-            for e in entries.flatten() {
-                let f = e.file_name().to_string_lossy().into_owned();
-                if f.starts_with(crate::output::PARTIAL_PREFIX) && f.ends_with(&format!(".{name}"))
-                {
-                    let _ = std::fs::remove_file(e.path());
-                }
+    // Leftovers of an interrupted run of this shard's cases (`.partial.PID.<id>.json`; never
+    // another shard's: its writer may be running).
+    let ids: std::collections::HashSet<String> =
+        mine.iter().map(|c| format!("{}.json", c.id)).collect();
+    if let Ok(entries) = std::fs::read_dir(&rdir) {
+        for e in entries.flatten() {
+            let f = e.file_name().to_string_lossy().into_owned();
+            let Some(rest) = f.strip_prefix(crate::output::PARTIAL_PREFIX) else {
+                continue;
+            };
+            if rest
+                .split_once('.')
+                .is_some_and(|(_, name)| ids.contains(name))
+            {
+                let _ = std::fs::remove_file(e.path());
             }
         }
-        let _ = dest;
     }
     let before = mine.len();
     mine.retain(|c| match read_result(dir, c) {

@@ -35,6 +35,9 @@ pub struct PlanParameter {
     pub file_key: String,
     /// `design` or `condition`.
     pub role: Role,
+    /// Keys set with it (`key × factor`).
+    #[serde(default)]
+    pub linked: Vec<String>,
 }
 
 /// An objective as the plan records it.
@@ -261,10 +264,18 @@ pub fn overridden_text(
         message: e.to_string().trim_end().into(),
     })?;
     for (k, v) in overrides {
-        crate::sim::apply_override(&mut t, k, &value_text(v)).map_err(|m| InputError::Parse {
+        let keys = expand_key(&t, k).map_err(|m| InputError::Parse {
             path: path.to_path_buf(),
             message: format!("`{k}`: {m}"),
         })?;
+        for key in keys {
+            crate::sim::apply_override(&mut t, &key, &value_text(v)).map_err(|m| {
+                InputError::Parse {
+                    path: path.to_path_buf(),
+                    message: format!("`{k}`: {m}"),
+                }
+            })?;
+        }
     }
     toml::to_string(&t).map_err(|e| InputError::Parse {
         path: path.to_path_buf(),
@@ -272,23 +283,77 @@ pub fn overridden_text(
     })
 }
 
-/// Does `key` (dotted) exist in the TOML file at `path`?
+/// A key with `*` segments (`corners.*.piston_offset_from_groove_center_mm`: every corner)
+/// as the keys it stands for in `t`, in the file's order; a key without `*` as itself.
+pub fn expand_key(t: &toml::Table, key: &str) -> Result<Vec<String>, String> {
+    fn walk(t: &toml::Table, parts: &[&str], prefix: &str, out: &mut Vec<String>) {
+        let join = |k: &str| {
+            if prefix.is_empty() {
+                k.to_string()
+            } else {
+                format!("{prefix}.{k}")
+            }
+        };
+        let Some((head, rest)) = parts.split_first() else {
+            return;
+        };
+        if *head != "*" {
+            if rest.is_empty() {
+                out.push(join(head));
+            } else if let Some(toml::Value::Table(inner)) = t.get(*head) {
+                walk(inner, rest, &join(head), out);
+            } else if !rest.contains(&"*") {
+                // A new key below a table the file does not have: let the loader judge it.
+                out.push(join(&parts.join(".")));
+            }
+            return;
+        }
+        for (k, v) in t {
+            if let toml::Value::Table(inner) = v {
+                if rest.is_empty() {
+                    continue;
+                }
+                walk(inner, rest, &join(k), out);
+            }
+        }
+    }
+    if !key.split('.').any(|p| p == "*") {
+        return Ok(vec![key.to_string()]);
+    }
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.last() == Some(&"*") {
+        return Err("a `*` stands for the tables of a level, not for the last key".into());
+    }
+    let mut out = Vec::new();
+    walk(t, &parts, "", &mut out);
+    if out.is_empty() {
+        return Err("the `*` matches no table of the file".into());
+    }
+    Ok(out)
+}
+
+/// Does `key` (dotted, `*` for every table of a level) exist in the TOML file at `path`?
 fn file_has_key(path: &Path, key: &str) -> Result<bool, InputError> {
     let text = crate::input::read_text(path)?;
     let t: toml::Table = toml::from_str(&text).map_err(|e| InputError::Parse {
         path: path.to_path_buf(),
         message: e.to_string().trim_end().into(),
     })?;
-    let mut cur = &t;
-    let parts: Vec<&str> = key.split('.').collect();
-    for (i, p) in parts.iter().enumerate() {
-        match cur.get(*p) {
-            Some(toml::Value::Table(inner)) if i + 1 < parts.len() => cur = inner,
-            Some(_) if i + 1 == parts.len() => return Ok(true),
-            _ => return Ok(false),
+    let Ok(keys) = expand_key(&t, key) else {
+        return Ok(false);
+    };
+    Ok(keys.iter().all(|k| {
+        let mut cur = &t;
+        let parts: Vec<&str> = k.split('.').collect();
+        for (i, p) in parts.iter().enumerate() {
+            match cur.get(*p) {
+                Some(toml::Value::Table(inner)) if i + 1 < parts.len() => cur = inner,
+                Some(_) if i + 1 == parts.len() => return true,
+                _ => return false,
+            }
         }
-    }
-    Ok(false)
+        false
+    }))
 }
 
 /// A damper name with the file it names (if any) made absolute, taken relative to `dir`
@@ -338,6 +403,7 @@ fn check_keys(study: &Study) -> anyhow::Result<Vec<Vec<String>>> {
         let base = crate::sim::Scenario::load(&sc.path, &sc.set)
             .with_context(|| format!("study {}: scenario {}", study.path.display(), sc.name))?;
         let mut na = Vec::new();
+        let mut checks: Vec<(super::study::Parameter, toml::Value)> = Vec::new();
         for p in &study.parameters {
             let first = match &p.domain {
                 Domain::Values(v) => v[0].clone(),
@@ -347,6 +413,28 @@ fn check_keys(study: &Study) -> anyhow::Result<Vec<Vec<String>>> {
                     _ => toml::Value::Float(0.0),
                 },
             };
+            for l in &p.linked {
+                let x = first
+                    .as_float()
+                    .or(first.as_integer().map(|i| i as f64))
+                    .unwrap_or(0.0);
+                let v = toml::Value::Float(l.factor * x);
+                checks.push((
+                    super::study::Parameter {
+                        key: l.key.clone(),
+                        target: l.target,
+                        file_key: l.file_key.clone(),
+                        domain: Domain::Values(vec![v.clone()]),
+                        role: p.role,
+                        linked: Vec::new(),
+                    },
+                    v,
+                ));
+            }
+            checks.insert(checks.len() - p.linked.len(), (p.clone(), first));
+        }
+        for (p, first) in &checks {
+            let first = first.clone();
             match p.target {
                 Target::Scenario => {
                     let mut set = sc.set.clone();
@@ -441,6 +529,38 @@ fn check_keys(study: &Study) -> anyhow::Result<Vec<Vec<String>>> {
     Ok(not_applicable)
 }
 
+/// The keys linked to the case's parameters, each at its factor times the value.
+fn add_linked(study: &Study, assignments: &mut Vec<Assignment>) -> anyhow::Result<()> {
+    let mut extra = Vec::new();
+    for p in &study.parameters {
+        let Some(v) = assignments
+            .iter()
+            .find(|a| a.key == p.key)
+            .and_then(|a| a.value.as_ref())
+        else {
+            continue;
+        };
+        for l in &p.linked {
+            let x = v
+                .as_float()
+                .or(v.as_integer().map(|i| i as f64))
+                .ok_or_else(|| {
+                    anyhow::anyhow!(
+                        "{}: parameter `{}` = {v}: a parameter with linked keys takes numbers",
+                        study.path.display(),
+                        p.key
+                    )
+                })?;
+            extra.push(Assignment {
+                key: l.key.clone(),
+                value: Some(toml::Value::Float(l.factor * x)),
+            });
+        }
+    }
+    assignments.extend(extra);
+    Ok(())
+}
+
 /// Build the plan of a study.
 pub fn plan(study: &Study) -> anyhow::Result<Plan> {
     let not_applicable = check_keys(study)?;
@@ -519,6 +639,7 @@ pub fn plan(study: &Study) -> anyhow::Result<Plan> {
                         value: applies.then(|| v.clone()),
                     });
                 }
+                add_linked(study, &mut assignments)?;
                 let mut fp = format!(
                     "scenario={}\nfile={}\ndamper={}\n",
                     sc.name,
@@ -570,6 +691,11 @@ pub fn plan(study: &Study) -> anyhow::Result<Plan> {
                 target: format!("{:?}", p.target).to_lowercase(),
                 file_key: p.file_key.clone(),
                 role: p.role,
+                linked: p
+                    .linked
+                    .iter()
+                    .map(|l| format!("{} × {}", l.key, l.factor))
+                    .collect(),
             })
             .collect(),
         objectives: study
@@ -648,6 +774,22 @@ impl Plan {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_star_stands_for_every_table_of_its_level() {
+        let t: toml::Table =
+            toml::from_str("[corners.fl]\nx = 1\n[corners.fr]\nx = 2\n[other]\ny = 1\n").unwrap();
+        assert_eq!(
+            expand_key(&t, "corners.*.x").unwrap(),
+            vec!["corners.fl.x".to_string(), "corners.fr.x".to_string()]
+        );
+        assert_eq!(
+            expand_key(&t, "other.y").unwrap(),
+            vec!["other.y".to_string()]
+        );
+        assert!(expand_key(&t, "corners.*").is_err());
+        assert!(expand_key(&t, "nothing.*.x").is_err());
+    }
 
     #[test]
     fn permutations_are_permutations_and_seeded() {

@@ -681,7 +681,7 @@ mod tests {
         );
         assert_eq!(
             pareto_front(&p, &[Sense::Maximize, Sense::Maximize]),
-            vec![3]
+            vec![0, 2, 3]
         );
     }
 

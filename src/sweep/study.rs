@@ -144,6 +144,20 @@ struct RawParameter {
     levels: Option<usize>,
     #[serde(default)]
     role: Role,
+    #[serde(default)]
+    linked: Vec<RawLinked>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLinked {
+    key: String,
+    #[serde(default = "one")]
+    factor: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 #[derive(Debug, Deserialize)]
@@ -191,6 +205,23 @@ pub struct Parameter {
     pub domain: Domain,
     /// Design parameter or condition.
     pub role: Role,
+    /// Keys set with it, each to `factor` × its value (numbers only): one design variable
+    /// that moves several keys, e.g. the groove centre in the damper and the piston's
+    /// offset from it in the vehicle, so that the groove moves and the stroke stays.
+    pub linked: Vec<Linked>,
+}
+
+/// A key set with a parameter.
+#[derive(Debug, Clone)]
+pub struct Linked {
+    /// The study's key.
+    pub key: String,
+    /// What it addresses.
+    pub target: Target,
+    /// The key inside that file.
+    pub file_key: String,
+    /// Its value is this times the parameter's.
+    pub factor: f64,
 }
 
 /// How the design parameters' values are chosen.
@@ -459,12 +490,58 @@ impl Study {
                     "a full factorial needs `levels` for a range (or `values = [...]`)",
                 ));
             }
+            let mut linked = Vec::new();
+            for (j, l) in p.linked.iter().enumerate() {
+                let lk = format!("{k}.linked[{j}]");
+                let (t, fk) = Target::split(&l.key).ok_or_else(|| {
+                    invalid(
+                        path,
+                        &format!("{lk}.key"),
+                        format!("\"{}\"", l.key),
+                        "a linked key starts with damper., vehicle., road. or scenario.",
+                    )
+                })?;
+                if !l.factor.is_finite() {
+                    return Err(invalid(
+                        path,
+                        &format!("{lk}.factor"),
+                        l.factor,
+                        "a finite number",
+                    ));
+                }
+                if l.key == p.key || (t == Target::Damper && fk.is_empty()) {
+                    return Err(invalid(
+                        path,
+                        &format!("{lk}.key"),
+                        format!("\"{}\"", l.key),
+                        "a linked key is another numeric key of a file",
+                    ));
+                }
+                if let Domain::Values(v) = &domain
+                    && v.iter()
+                        .any(|x| x.as_float().or(x.as_integer().map(|i| i as f64)).is_none())
+                {
+                    return Err(invalid(
+                        path,
+                        &format!("{k}.values"),
+                        format!("\"{}\"", p.key),
+                        "a parameter with linked keys takes numbers",
+                    ));
+                }
+                linked.push(Linked {
+                    key: l.key.clone(),
+                    target: t,
+                    file_key: fk,
+                    factor: l.factor,
+                });
+            }
             parameters.push(Parameter {
                 key: p.key.clone(),
                 target,
                 file_key,
                 domain,
                 role: p.role,
+                linked,
             });
         }
         parameters.sort_by_key(|p| p.role == Role::Condition);
