@@ -9,6 +9,7 @@ mod metrics;
 mod procedure;
 mod shim;
 mod sim;
+mod sweep;
 mod telemetry;
 mod tire;
 
@@ -58,6 +59,10 @@ enum Command {
     /// Step convergence: scenarios' headline KPIs against the integration step, tabulated
     /// and plotted, with the largest step whose KPIs stay within tolerance.
     Converge(converge::ConvergeArgs),
+    /// Design studies: plan a study's cases, run them (all cores, or one shard of a job
+    /// array), report the merged results and the Pareto-optimal designs.
+    #[command(subcommand)]
+    Sweep(sweep::SweepCommand),
 }
 
 /// Parse the command line and run it.
@@ -89,6 +94,7 @@ fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::Tire(c) => tire::run(&c),
         Command::Procedure(c) => procedure::run(&c),
         Command::Converge(a) => converge::run_cmd(&a),
+        Command::Sweep(c) => sweep::run(&c),
     }
 }
 
