@@ -250,6 +250,8 @@ impl TabulatedVsa {
         let n = self.grid.speed_intervals;
         let np = self.np;
         let s = velocity_m_s.abs();
+        // asinh(y) = ln(y + √(y² + 1)) for y ≥ 0 (the library's form guards cases that
+        // cannot occur here, at twice the cost).
         let y = s / self.grid.max_speed_m_s * self.sinh_stretch;
         let u = (y + (y * y + 1.0).sqrt()).ln() / self.grid.stretch * n as f64;
         let i = (u as usize).min(n - 1);
@@ -312,16 +314,16 @@ impl TabulatedVsa {
         velocity_m_s: f64,
         temperature_c: f64,
     ) -> (f64, f64) {
-        if self.nc > 1 {
-            if velocity_m_s.abs() <= 0.0 {
-                return (0.0, 0.0);
-            }
-            let wts = self.weights(phi, velocity_m_s, temperature_c);
+        if velocity_m_s.abs() <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let wts = self.weights(phi, velocity_m_s, temperature_c);
+        let c = if self.nc > 1 {
             let cu = command.clamp(0.0, 1.0).sqrt() * (self.nc - 1) as f64;
             let m = (cu as usize).min(self.nc - 2);
             let wc = cu - m as f64;
             // A command on a node (the valve at either end) reads that node alone.
-            let c = if wc <= 0.0 {
+            if wc <= 0.0 {
                 self.at_command_node(m, wts)
             } else if wc >= 1.0 {
                 self.at_command_node(m + 1, wts)
@@ -331,44 +333,9 @@ impl TabulatedVsa {
                     self.at_command_node(m + 1, wts),
                 );
                 [a[0] + wc * (b[0] - a[0]), a[1] + wc * (b[1] - a[1])]
-            };
-            return (c[0].copysign(velocity_m_s), c[1]);
-        }
-        let n = self.grid.speed_intervals;
-        let np = self.np;
-        let s = velocity_m_s.abs();
-        if s <= 0.0 {
-            return (0.0, 0.0);
-        }
-        // asinh(y) = ln(y + √(y² + 1)) for y ≥ 0 (the library's form guards cases that
-        // cannot occur here, at twice the cost).
-        let y = s / self.grid.max_speed_m_s * self.sinh_stretch;
-        let u = (y + (y * y + 1.0).sqrt()).ln() / self.grid.stretch * n as f64;
-        let i = (u as usize).min(n - 1);
-        let t = (s - self.speeds[i]) / (self.speeds[i + 1] - self.speeds[i]);
-        let pu = phi.clamp(0.0, 1.0) * (np - 1) as f64;
-        let j = (pu as usize).min(np - 2);
-        let w = pu - j as f64;
-        let stroke = usize::from(velocity_m_s < 0.0);
-        let tu = self.coordinate(temperature_c);
-        let k = (tu as usize).min(self.nt.saturating_sub(2));
-        let wt = if self.nt > 1 { tu - k as f64 } else { 0.0 };
-        let plane = |kk: usize| {
-            let data = self.node(kk);
-            let row = |jj: usize| {
-                let base = (stroke * np + jj) * (n + 1) + i;
-                let (a, b) = (data[base], data[base + 1]);
-                [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
-            };
-            let (r0, r1) = (row(j), row(j + 1));
-            [r0[0] * (1.0 - w) + r1[0] * w, r0[1] * (1.0 - w) + r1[1] * w]
-        };
-        let c0 = plane(k);
-        let c = if wt > 0.0 {
-            let c1 = plane(k + 1);
-            [c0[0] + wt * (c1[0] - c0[0]), c0[1] + wt * (c1[1] - c0[1])]
+            }
         } else {
-            c0
+            self.at_command_node(0, wts)
         };
         (c[0].copysign(velocity_m_s), c[1])
     }
