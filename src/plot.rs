@@ -4,7 +4,6 @@
 use std::path::Path;
 use std::sync::Once;
 
-use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 /// One named curve.
@@ -13,26 +12,135 @@ pub struct Series {
     pub label: String,
     /// Points.
     pub points: Vec<(f64, f64)>,
+    /// Its own colour (a reference line, an instant); `None`: the next run colour.
+    pub color: Option<[u8; 3]>,
 }
 
 impl Series {
-    /// A curve from a label and points.
+    /// A run's curve from a label and points: it takes the next of [`RUN_COLORS`], so the
+    /// k-th run has the same colour here as in the Rerun recording.
     pub fn new(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
         Self {
             label: label.into(),
             points,
+            color: None,
+        }
+    }
+
+    /// A curve of a fixed colour that takes no run colour (a groove end, an instant).
+    pub fn fixed(label: impl Into<String>, points: Vec<(f64, f64)>, rgb: [u8; 3]) -> Self {
+        Self {
+            label: label.into(),
+            points,
+            color: Some(rgb),
         }
     }
 }
 
-/// A vertical band to shade (e.g. the bypass groove span).
+/// Colours of the runs, in run order (Okabe–Ito, distinguishable with colour-blindness),
+/// the same in PNGs and in Rerun recordings.
+pub const RUN_COLORS: [[u8; 3]; 7] = [
+    [230, 159, 0],
+    [86, 180, 233],
+    [204, 121, 167],
+    [0, 158, 115],
+    [213, 94, 0],
+    [0, 114, 178],
+    [240, 228, 66],
+];
+
+/// Grey of reference lines (groove ends), and dark grey of marked instants.
+pub const REFERENCE_GREY: [u8; 3] = [120, 120, 120];
+/// Colour of a standard's instants.
+pub const INSTANT_COLOR: [u8; 3] = [40, 40, 40];
+
+/// The colour of each of `series`: its own, else the next run colour.
+fn colors<'a>(series: impl IntoIterator<Item = &'a Series>) -> Vec<RGBColor> {
+    let mut k = 0;
+    series
+        .into_iter()
+        .map(|s| {
+            let [r, g, b] = s.color.unwrap_or_else(|| {
+                k += 1;
+                RUN_COLORS[(k - 1) % RUN_COLORS.len()]
+            });
+            RGBColor(r, g, b)
+        })
+        .collect()
+}
+
+/// Width of the legend panel right of every plot, px: legends off the data.
+const LEGEND_W: u32 = 250;
+
+/// How a legend entry is drawn.
+#[derive(Clone, Copy)]
+enum Mark {
+    Line,
+    Box,
+    Dot,
+}
+
+/// The legend, in the order given (run order), in its own panel right of the plot.
+fn legend_panel(
+    area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
+    entries: &[(String, RGBColor, Mark)],
+) -> anyhow::Result<()> {
+    let style = TextStyle::from(("sans-serif", 15).into_font());
+    let mut y = 60;
+    for (label, c, mark) in entries {
+        match mark {
+            Mark::Line => area.draw(&PathElement::new(
+                vec![(8, y + 8), (36, y + 8)],
+                c.stroke_width(3),
+            ))?,
+            Mark::Box => area.draw(&Rectangle::new([(8, y + 2), (36, y + 14)], c.filled()))?,
+            Mark::Dot => area.draw(&Circle::new((22, y + 8), 5, c.filled()))?,
+        }
+        for (i, line) in wrap(label, 26).iter().enumerate() {
+            area.draw(&Text::new(
+                line.clone(),
+                (44, y + 18 * i as i32),
+                style.clone(),
+            ))?;
+        }
+        y += 18 * wrap(label, 26).len().max(1) as i32 + 8;
+    }
+    Ok(())
+}
+
+/// A band to shade (e.g. the bypass groove span): an x range (vertical band), or with
+/// `across_y` a y range (horizontal band, e.g. the groove span on a position–time plot).
 pub struct Band {
-    /// Lower x.
+    /// Lower end.
     pub from: f64,
-    /// Upper x.
+    /// Upper end.
     pub to: f64,
     /// Legend label.
     pub label: String,
+    /// A range of y, not of x.
+    pub across_y: bool,
+}
+
+impl Band {
+    /// A range of x.
+    pub fn x(from: f64, to: f64, label: impl Into<String>) -> Self {
+        Self {
+            from,
+            to,
+            label: label.into(),
+            across_y: false,
+        }
+    }
+
+    /// A range of y.
+    pub fn y(from: f64, to: f64, label: impl Into<String>) -> Self {
+        Self {
+            from,
+            to,
+            label: label.into(),
+            across_y: true,
+        }
+    }
 }
 
 static FONT: Once = Once::new();
@@ -46,31 +154,6 @@ fn register_font() {
             dejavu::sans::regular(),
         );
     });
-}
-
-const COLORS: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(23, 190, 207),
-];
-
-type Chart<'a, 'b> =
-    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
-
-/// The legend box every plot uses.
-fn draw_legend<'b>(chart: &mut Chart<'b, 'b>) -> anyhow::Result<()> {
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()?;
-    Ok(())
 }
 
 fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -109,11 +192,22 @@ fn draw_lines(
     bands: &[Band],
 ) -> anyhow::Result<()> {
     register_font();
-    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1000 + LEGEND_W, 650)).into_drawing_area();
     root.fill(&WHITE)?;
+    let (plot_area, legend_area) = root.split_horizontally(1000);
     let (x0, x1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
-    let (y0, y1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
-    let mut chart = ChartBuilder::on(&root)
+    let (y0, y1) = range(
+        series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1))
+            .chain(
+                bands
+                    .iter()
+                    .filter(|b| b.across_y)
+                    .flat_map(|b| [b.from, b.to]),
+            ),
+    );
+    let mut chart = ChartBuilder::on(&plot_area)
         .caption(title, ("sans-serif", 24))
         .margin(15)
         .x_label_area_size(45)
@@ -125,24 +219,30 @@ fn draw_lines(
         .y_desc(y_label)
         .label_style(("sans-serif", 15))
         .draw()?;
+    let mut entries = Vec::new();
+    let band_c = RGBColor(120, 200, 120);
     for b in bands {
-        let style = RGBColor(120, 200, 120).mix(0.18).filled();
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(b.from, y0), (b.to, y1)],
-                style,
-            )))?
-            .label(b.label.clone())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], style));
+        let corners = if b.across_y {
+            [(x0, b.from), (x1, b.to)]
+        } else {
+            [(b.from, y0), (b.to, y1)]
+        };
+        chart.draw_series(std::iter::once(Rectangle::new(
+            corners,
+            band_c.mix(0.18).filled(),
+        )))?;
     }
-    for (i, s) in series.iter().enumerate() {
-        let c = COLORS[i % COLORS.len()];
-        chart
-            .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))?
-            .label(s.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    let cs = colors(series);
+    for (s, c) in series.iter().zip(&cs) {
+        chart.draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))?;
+        entries.push((s.label.clone(), *c, Mark::Line));
     }
-    draw_legend(&mut chart)?;
+    entries.extend(
+        bands
+            .iter()
+            .map(|b| (b.label.clone(), RGBColor(190, 230, 190), Mark::Box)),
+    );
+    legend_panel(&legend_area, &entries)?;
     root.present()?;
     Ok(())
 }
@@ -158,8 +258,9 @@ pub fn log_log_plot(
 ) -> anyhow::Result<()> {
     crate::output::write_with(path, |p| {
         register_font();
-        let root = BitMapBackend::new(p, (1000, 650)).into_drawing_area();
+        let root = BitMapBackend::new(p, (1000 + LEGEND_W, 650)).into_drawing_area();
         root.fill(&WHITE)?;
+        let (plot_area, legend_area) = root.split_horizontally(1000);
         let pos = |v: &f64| *v > 0.0 && v.is_finite();
         // Decades around the data: the linear range's padding would reach below zero.
         let log_range = |vals: Vec<f64>| {
@@ -185,7 +286,7 @@ pub fn log_log_plot(
         let (y0, y1) = log_range(ys);
         // Eight decades of PSD at most: below that lies numerical floor, not ride.
         let y0 = y0.max(y1 * 1e-8);
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(&plot_area)
             .caption(title, ("sans-serif", 24))
             .margin(15)
             .x_label_area_size(45)
@@ -198,34 +299,27 @@ pub fn log_log_plot(
             .y_label_formatter(&|v| format!("{v:.0e}"))
             .label_style(("sans-serif", 15))
             .draw()?;
+        let mut entries = Vec::new();
         for b in bands {
-            let style = RGBColor(120, 200, 120).mix(0.18).filled();
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(b.from.max(x0), y0), (b.to.min(x1), y1)],
-                    style,
-                )))?
-                .label(b.label.clone())
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], style));
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(b.from.max(x0), y0), (b.to.min(x1), y1)],
+                RGBColor(120, 200, 120).mix(0.18).filled(),
+            )))?;
         }
-        for (i, s) in series.iter().enumerate() {
-            let c = COLORS[i % COLORS.len()];
-            chart
-                .draw_series(LineSeries::new(
-                    s.points.iter().copied().filter(|p| pos(&p.0) && pos(&p.1)),
-                    c.stroke_width(2),
-                ))?
-                .label(s.label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
+        let cs = colors(series);
+        for (s, c) in series.iter().zip(&cs) {
+            chart.draw_series(LineSeries::new(
+                s.points.iter().copied().filter(|p| pos(&p.0) && pos(&p.1)),
+                c.stroke_width(2),
+            ))?;
+            entries.push((s.label.clone(), *c, Mark::Line));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .draw()?;
+        entries.extend(
+            bands
+                .iter()
+                .map(|b| (b.label.clone(), RGBColor(190, 230, 190), Mark::Box)),
+        );
+        legend_panel(&legend_area, &entries)?;
         root.present()?;
         Ok(())
     })
@@ -250,13 +344,29 @@ fn draw_bars(
     series: &[(String, Vec<f64>)],
 ) -> anyhow::Result<()> {
     register_font();
-    let root = BitMapBackend::new(path, (1200, 650)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1200 + LEGEND_W, 650)).into_drawing_area();
     root.fill(&WHITE)?;
+    let (plot_area, legend_area) = root.split_horizontally(1200);
+    // The scale: up to the largest value, but no more than three times the median
+    // magnitude (one outlier does not squash every other bar; it is marked with its value).
+    let mut mags: Vec<f64> = series
+        .iter()
+        .flat_map(|s| s.1.iter().map(|v| v.abs()))
+        .filter(|v| v.is_finite())
+        .collect();
+    mags.sort_by(f64::total_cmp);
+    let median = mags.get(mags.len() / 2).copied().unwrap_or(1.0);
+    let cap = if median > 0.0 {
+        3.0 * median
+    } else {
+        f64::INFINITY
+    };
     let ymax = series
         .iter()
         .flat_map(|s| s.1.iter().copied())
         .filter(|v| v.is_finite())
         .fold(0.0f64, f64::max)
+        .min(cap)
         * 1.15;
     // Negative bars (a correlation, a change) hang below a zero line.
     let ymin = series
@@ -264,9 +374,10 @@ fn draw_bars(
         .flat_map(|s| s.1.iter().copied())
         .filter(|v| v.is_finite())
         .fold(0.0f64, f64::min)
+        .max(-cap)
         * 1.15;
     let n = categories.len().max(1) as f64;
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(&plot_area)
         .caption(title, ("sans-serif", 24))
         .margin(15)
         .x_label_area_size(90)
@@ -307,22 +418,37 @@ fn draw_bars(
     }
     let k = series.len().max(1) as f64;
     let width = 0.8 / k;
+    let mut entries = Vec::new();
     for (j, (label, vals)) in series.iter().enumerate() {
-        let c = COLORS[j % COLORS.len()];
-        chart
-            .draw_series(
-                vals.iter()
-                    .enumerate()
-                    .filter(|(_, v)| v.is_finite())
-                    .map(|(i, v)| {
-                        let x0 = i as f64 + 0.1 + j as f64 * width;
-                        Rectangle::new([(x0, 0.0), (x0 + width * 0.95, *v)], c.filled())
-                    }),
-            )?
-            .label(label.clone())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], c.filled()));
+        let [r, g, b] = RUN_COLORS[j % RUN_COLORS.len()];
+        let c = RGBColor(r, g, b);
+        chart.draw_series(vals.iter().enumerate().filter(|(_, v)| v.is_finite()).map(
+            |(i, v)| {
+                let x0 = i as f64 + 0.1 + j as f64 * width;
+                Rectangle::new(
+                    [(x0, 0.0), (x0 + width * 0.95, v.clamp(ymin, ymax))],
+                    c.filled(),
+                )
+            },
+        ))?;
+        // A bar beyond the scale (an outlier the scale was not stretched for) carries its
+        // value at the top.
+        for (i, v) in vals
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v > ymax || **v < ymin)
+        {
+            let x = i as f64 + 0.1 + (j as f64 + 0.5) * width;
+            let (px, py) = chart.backend_coord(&(x, v.clamp(ymin, ymax)));
+            root.draw(&Text::new(
+                format!("{v:.0}↑"),
+                (px - 12, py - 16),
+                ("sans-serif", 13).into_font(),
+            ))?;
+        }
+        entries.push((label.clone(), c, Mark::Box));
     }
-    draw_legend(&mut chart)?;
+    legend_panel(&legend_area, &entries)?;
     root.present()?;
     Ok(())
 }
@@ -354,12 +480,13 @@ pub fn scatter_plot(
 ) -> anyhow::Result<()> {
     crate::output::write_with(path, |p| {
         register_font();
-        let root = BitMapBackend::new(p, (1000, 700)).into_drawing_area();
+        let root = BitMapBackend::new(p, (1000 + LEGEND_W, 700)).into_drawing_area();
         root.fill(&WHITE)?;
+        let (plot_area, legend_area) = root.split_horizontally(1000);
         let all = || clouds.iter().chain(lines).flat_map(|s| s.points.iter());
         let (x0, x1) = range(all().map(|q| q.0));
         let (y0, y1) = range(all().map(|q| q.1));
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(&plot_area)
             .caption(title, ("sans-serif", 24))
             .margin(15)
             .x_label_area_size(45)
@@ -371,33 +498,27 @@ pub fn scatter_plot(
             .y_desc(y_label)
             .label_style(("sans-serif", 15))
             .draw()?;
-        for (i, s) in clouds.iter().enumerate() {
-            let c = COLORS[i % COLORS.len()];
-            chart
-                .draw_series(
-                    s.points
-                        .iter()
-                        .filter(|q| q.0.is_finite() && q.1.is_finite())
-                        .map(|q| Circle::new(*q, 5, c.mix(0.75).filled())),
-                )?
-                .label(s.label.clone())
-                .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+        let mut entries = Vec::new();
+        let cs = colors(clouds.iter().chain(lines));
+        for (s, c) in clouds.iter().zip(&cs) {
+            chart.draw_series(
+                s.points
+                    .iter()
+                    .filter(|q| q.0.is_finite() && q.1.is_finite())
+                    .map(|q| Circle::new(*q, 3, c.mix(0.6).filled())),
+            )?;
+            entries.push((s.label.clone(), *c, Mark::Dot));
         }
-        for (i, s) in lines.iter().enumerate() {
-            let c = COLORS[(i + clouds.len()) % COLORS.len()];
-            chart
-                .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))?
-                .label(s.label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
+        for (s, c) in lines.iter().zip(&cs[clouds.len()..]) {
+            chart.draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))?;
             chart.draw_series(
                 s.points
                     .iter()
                     .map(|q| Circle::new(*q, 8, c.stroke_width(2))),
             )?;
+            entries.push((s.label.clone(), *c, Mark::Line));
         }
-        draw_legend(&mut chart)?;
+        legend_panel(&legend_area, &entries)?;
         root.present()?;
         Ok(())
     })

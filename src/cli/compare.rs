@@ -65,13 +65,17 @@ pub const KEY_METRICS: [(&str, &str); 11] = [
 ];
 
 /// What `compare` writes (removed first, see [`OutputDir::prepare`]).
-const COMPARE_OUTPUTS: [&str; 6] = [
+const COMPARE_OUTPUTS: [&str; 10] = [
     "comparison.json",
     "comparison.md",
     "metrics_bars.png",
     "seat_accel_psd.png",
     "seat_accel_z.png",
     "roll.png",
+    "yaw_rate.png",
+    "lateral_accel.png",
+    "sideslip.png",
+    "steering.png",
 ];
 /// Per-corner plots of `compare`, by prefix.
 const COMPARE_OUTPUT_PREFIXES: [&str; 4] = [
@@ -91,12 +95,23 @@ struct RunOut {
     corners: Vec<String>,
 }
 
-/// `a` against `b` for a metric labelled `label`: relative, in per cent, or for a metric
-/// that is itself a percentage (`[%]`) the difference in percentage points (an overshoot
-/// of 3.4 % against 22.4 % is −19.0 points, not −84.9 %).
-fn difference(label: &str, a: f64, b: f64) -> String {
+/// `a` against `b` for the metric at `pointer` labelled `label`: relative, in per cent,
+/// or for a metric that is itself a percentage (`[%]`) the difference in percentage points
+/// (an overshoot of 3.4 % against 22.4 % is −19.0 points, not −84.9 %). A difference
+/// within the metric's step-convergence tolerance (1 % for comfort, 0.5 % for the rest,
+/// [`crate::sim::converge::Tolerance`]: the spread the step itself may leave) is `≈`: no
+/// ranking is claimed from it.
+fn difference(pointer: &str, label: &str, a: f64, b: f64) -> String {
+    let tol = if pointer.starts_with("/comfort/") {
+        crate::sim::converge::Tolerance::Comfort
+    } else {
+        crate::sim::converge::Tolerance::Other
+    }
+    .relative();
     if !(a.is_finite() && b.is_finite()) {
         "–".into()
+    } else if (a - b).abs() <= tol * a.abs().max(b.abs()) && a != b {
+        format!("≈ (within ±{:.1} %)", tol * 100.0)
     } else if label.ends_with("[%]") {
         format!("{:+.1} pt", a - b)
     } else if b.abs() < 1e-12 {
@@ -258,6 +273,82 @@ pub fn run_cmd(a: &CompareArgs) -> anyhow::Result<()> {
 /// Where each outer (loaded) corner's piston is at the VSA run's peak |roll|, against its
 /// groove span: "fl in", "fr +23 mm" (beyond the span's compression end, negative:
 /// beyond the extension end).
+/// The standard's KPIs of scenario `name` (those of [`HANDLING_SUITE`]); for another
+/// steered scenario the generic handling peaks; none for a straight run.
+fn handling_kpis(name: &str, straight: bool) -> Vec<(&'static str, &'static str)> {
+    if let Some((_, k)) = HANDLING_SUITE.iter().find(|(n, _)| *n == name) {
+        return k.to_vec();
+    }
+    if straight {
+        return Vec::new();
+    }
+    vec![
+        (
+            "/handling/peak_lateral_accel_m_s2",
+            "peak lateral acceleration [m/s²]",
+        ),
+        ("/handling/peak_yaw_rate_deg_s", "peak yaw rate [°/s]"),
+        ("/handling/peak_sideslip_deg", "peak sideslip [°]"),
+        ("/handling/peak_roll_deg", "peak roll [°]"),
+        ("/handling/roll_overshoot_pct", "roll overshoot [%]"),
+    ]
+}
+
+/// Which way the key metric at `pointer` is better, for the bar chart's labels.
+fn sense(pointer: &str) -> &'static str {
+    match pointer {
+        "/road_holding/min_tire_load_n" => "higher is better",
+        // The same steering gives these: a response to read, not a score.
+        "/handling/peak_lateral_accel_m_s2" | "/handling/peak_yaw_rate_deg_s" => "a response",
+        _ => "lower is better",
+    }
+}
+
+/// A standard's pass criterion on a KPI.
+#[derive(Clone, Copy)]
+struct Criterion {
+    text: &'static str,
+    check: fn(f64) -> bool,
+}
+
+/// The criterion the standard sets on the KPI at `pointer`, if any.
+fn criterion(pointer: &str) -> Option<Criterion> {
+    Some(match pointer {
+        "/handling/sine_with_dwell/yaw_rate_ratio_at_1_00_s_pct" => Criterion {
+            text: "FMVSS 126 S5.2.1: ≤ 35 %",
+            check: |v| v <= 35.0,
+        },
+        "/handling/sine_with_dwell/yaw_rate_ratio_at_1_75_s_pct" => Criterion {
+            text: "FMVSS 126 S5.2.2: ≤ 20 %",
+            check: |v| v <= 20.0,
+        },
+        "/handling/sine_with_dwell/lateral_displacement_at_1_07_s_m" => Criterion {
+            text: "FMVSS 126 S5.2.3: ≥ 1.83 m (≤ 3500 kg GVWR; from 5A on: `procedure fmvss126` finds A)",
+            check: |v| v >= 1.83,
+        },
+        "/handling/iso3888_2/cones_hit" => Criterion {
+            text: "ISO 3888-2: 0 (no cone displaced)",
+            check: |v| v == 0.0,
+        },
+        "/handling/max_two_wheel_lift_m/right" | "/handling/max_two_wheel_lift_m/left" => {
+            Criterion {
+                text: "NHTSA fishhook: < 0.0508 m (2 in)",
+                check: |v| v < 0.0508,
+            }
+        }
+        _ => return None,
+    })
+}
+
+/// `v` to three significant figures.
+fn sig3(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.digits$}")
+}
+
 fn piston_at_peak_roll(r: &RunOut) -> String {
     let Some((k, s)) = r.samples.iter().enumerate().max_by(|a, b| {
         a.1.attitude_rad[0]
@@ -403,7 +494,7 @@ fn compare_scenario(
         }
     }
     let out = OutputDir::prepare(out_dir, &COMPARE_OUTPUTS, &COMPARE_OUTPUT_PREFIXES)?;
-    let every = telemetry.every(scenario.dt_s)?;
+    let every = telemetry.every(scenario.dt_s, scenario.duration_s)?;
     let recording = telemetry.wants_recording();
     // One recording for all runs: each run's scene under runs/<damper>/, side by side.
     let mut layout = crate::telemetry::LayoutSpec::for_runs(
@@ -427,6 +518,7 @@ fn compare_scenario(
     };
     let t0 = std::time::Instant::now();
     // One thread per run; each run is single-threaded and independent.
+    let n_runs = setups.len();
     let results: Vec<anyhow::Result<RunOut>> = std::thread::scope(|scope| {
         let recorder = &recorder;
         let handles: Vec<_> = setups
@@ -443,6 +535,18 @@ fn compare_scenario(
                             rec.clone(),
                             crate::telemetry::run_offset_y_m(index),
                         )
+                        // The scenario's road once, along the first run's path, under
+                        // every car (the cars stand side by side on copies of it).
+                        .with_road_copies(if index == 0 {
+                            (0..n_runs)
+                                .map(|i| {
+                                    crate::telemetry::run_offset_y_m(i)
+                                        - crate::telemetry::run_offset_y_m(0)
+                                })
+                                .collect()
+                        } else {
+                            Vec::new()
+                        })
                     });
                     let mut obs: Vec<&mut dyn Observer> = vec![];
                     if let Some(t) = trace.as_mut() {
@@ -452,7 +556,10 @@ fn compare_scenario(
                         .with_context(|| format!("damper `{}`", setup.damper_name))?;
                     let metrics = run_metrics(setup, &r);
                     let ranges = match trace {
-                        Some(t) => t.finish(&crate::telemetry::json_markdown(&metrics)?)?,
+                        Some(mut t) => {
+                            t.add_metric_events(&metrics);
+                            t.finish(&crate::telemetry::json_markdown(&metrics)?)?
+                        }
                         None => Default::default(),
                     };
                     Ok(RunOut {
@@ -490,7 +597,7 @@ fn compare_scenario(
     for r in &runs {
         rm.insert(r.name.clone(), json!({ "metrics": r.metrics }));
     }
-    let cj = json!({
+    let mut cj = json!({
         "scenario": scenario.name,
         "description": scenario.description,
         "dampers": runs.iter().map(|r| r.name.clone()).collect::<Vec<_>>(),
@@ -560,10 +667,68 @@ fn compare_scenario(
             .filter(|r| !base.iter().any(|b| b.name == r.name))
         {
             for b in &base {
-                md += &format!(" {} |", difference(label, get(r, p), get(b, p)));
+                md += &format!(" {} |", difference(p, label, get(r, p), get(b, p)));
             }
         }
         md += "\n";
+    }
+    // A manoeuvre: its standard's KPIs (those of the handling suite) with their criteria.
+    let kpis = handling_kpis(&scenario.name, straight);
+    let mut kj = Map::new();
+    if !kpis.is_empty() {
+        md += &format!("\n## {}: the standard's KPIs\n\n| KPI |", scenario.name);
+        for r in &runs {
+            md += &format!(" {} |", r.name);
+        }
+        md += " criterion |\n|---|";
+        md += &"---:|".repeat(runs.len());
+        md += "---|\n";
+        for (p, label) in &kpis {
+            let crit = criterion(p);
+            md += &format!("| {label} |");
+            let mut per = Map::new();
+            for r in &runs {
+                let v = get(r, p);
+                let verdict = crit.map(|c| (c.check)(v));
+                md += &match (v.is_finite(), verdict) {
+                    (true, Some(true)) => format!(" {} ✓ |", sig3(v)),
+                    (true, Some(false)) => format!(" {} ✗ |", sig3(v)),
+                    (true, None) => format!(" {} |", sig3(v)),
+                    (false, _) => " n/a |".into(),
+                };
+                per.insert(
+                    r.name.clone(),
+                    json!({"value": v.is_finite().then_some(v), "meets_criterion": verdict}),
+                );
+            }
+            md += &format!(" {} |\n", crit.map_or("–", |c| c.text));
+            kj.insert(
+                (*p).to_string(),
+                json!({"label": label, "criterion": crit.map(|c| c.text), "runs": per}),
+            );
+        }
+        md += "\nDifferences of these, against each passive damper:\n\n| KPI |";
+        let others: Vec<&RunOut> = runs
+            .iter()
+            .filter(|r| !base.iter().any(|b| b.name == r.name))
+            .collect();
+        for r in &others {
+            for b in &base {
+                md += &format!(" {} vs {} |", r.name, b.name);
+            }
+        }
+        md += "\n|---|";
+        md += &"---:|".repeat(others.len() * base.len());
+        md += "\n";
+        for (p, label) in &kpis {
+            md += &format!("| {label} |");
+            for r in &others {
+                for b in &base {
+                    md += &format!(" {} |", difference(p, label, get(r, p), get(b, p)));
+                }
+            }
+            md += "\n";
+        }
     }
     md += &format!(
         "\nRuns in parallel: {:.2} s wall for all {} runs ({:.2} s if run one after another).\n",
@@ -581,12 +746,26 @@ fn compare_scenario(
         r.log_text("metrics/comparison", &md)?;
         r.flush()?;
     }
+    if !kj.is_empty() {
+        cj["handling_kpis"] = Value::Object(kj);
+    }
     crate::output::write_bytes(&out.join("comparison.md"), &md)?;
     // Plots.
     let cats: Vec<String> = KEY_METRICS
         .iter()
         .filter(|(p, _)| relevant(p) && runs.iter().any(|r| get(r, p).is_finite()))
-        .map(|(_, l)| l.to_string())
+        .map(|(p, l)| {
+            // The sense in the unit line: "peak roll [°, lower is better]".
+            let sense = sense(p);
+            match l.find(" [") {
+                Some(k) => format!(
+                    "{} [{}, {sense}]",
+                    &l[..k],
+                    l[k + 2..].trim_end_matches(']')
+                ),
+                None => format!("{l} [{sense}]"),
+            }
+        })
         .collect();
     let hard = runs
         .iter()
@@ -663,6 +842,78 @@ fn compare_scenario(
             bands,
         )
     };
+    // A manoeuvre: the handling signals with the standard's instants (of the first run)
+    // marked; on a flat road no ride plots (there is no ride to see).
+    if !straight {
+        let instants: Vec<(f64, &str)> = crate::telemetry::METRIC_INSTANTS
+            .iter()
+            .filter_map(|(p, what)| {
+                runs[0]
+                    .metrics
+                    .pointer(p)
+                    .and_then(Value::as_f64)
+                    .filter(|t| *t >= t_lo && *t <= t_hi)
+                    .map(|t| (t, *what))
+            })
+            .collect();
+        let marked = |f: &dyn Fn(&Sample) -> f64| -> Vec<Series> {
+            let mut v = per_run(f);
+            let (lo, hi) = v
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.1))
+                .filter(|y| y.is_finite())
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |m, y| {
+                    (m.0.min(y), m.1.max(y))
+                });
+            if lo.is_finite() {
+                for (t, what) in &instants {
+                    let label = format!("{what} ({} {t:.3} s)", runs[0].name);
+                    v.push(Series::fixed(
+                        label,
+                        vec![(*t, lo), (*t, hi)],
+                        crate::plot::INSTANT_COLOR,
+                    ));
+                }
+            }
+            v
+        };
+        for (f, name, title, ylabel) in [
+            (
+                &(|s: &Sample| s.rates_body_rad_s[2].to_degrees()) as &dyn Fn(&Sample) -> f64,
+                "yaw_rate.png",
+                "Yaw rate",
+                "yaw rate [°/s]",
+            ),
+            (
+                &|s: &Sample| s.accel_body_m_s2[1],
+                "lateral_accel.png",
+                "Lateral acceleration (body frame, unfiltered)",
+                "a_y [m/s²]",
+            ),
+            (
+                &|s: &Sample| s.sideslip_rad().to_degrees(),
+                "sideslip.png",
+                "Sideslip angle at the CoM",
+                "β [°]",
+            ),
+            (
+                &|s: &Sample| s.steering_wheel_rad.to_degrees(),
+                "steering.png",
+                "Steering-wheel angle",
+                "δ_SW [°]",
+            ),
+        ] {
+            line_plot(
+                &out.join(name),
+                &format!("{}: {title}", scenario.name),
+                "time [s]",
+                ylabel,
+                &marked(f),
+                &[],
+            )?;
+        }
+    }
+    let ride = straight || !flat;
     // The seat's vertical acceleration as a ride engineer reads it: its PSD (Welch, Hann,
     // 50 % overlap, ~0.1 Hz), the band where ISO 2631-1's Wk weighting is within 3 dB of
     // its maximum shaded.
@@ -725,24 +976,27 @@ fn compare_scenario(
             from: a,
             to: b,
             label: format!("Wk within 3 dB of its peak ({a:.1}–{b:.1} Hz)"),
+            across_y: false,
         }],
         _ => Vec::new(),
     };
-    crate::plot::log_log_plot(
-        &out.join("seat_accel_psd.png"),
-        "Driver-seat vertical acceleration: PSD (Welch, 1/12-octave averages)",
-        "frequency [Hz]",
-        "PSD [(m/s²)²/Hz]",
-        &psd,
-        &bands,
-    )?;
-    overlay(
-        &|s| s.seat_accel_body_m_s2[2],
-        "seat_accel_z.png",
-        "Driver-seat vertical acceleration",
-        "a_z [m/s²]",
-        &[],
-    )?;
+    if ride {
+        crate::plot::log_log_plot(
+            &out.join("seat_accel_psd.png"),
+            "Driver-seat vertical acceleration: PSD (Welch, 1/12-octave averages)",
+            "frequency [Hz]",
+            "PSD [(m/s²)²/Hz]",
+            &psd,
+            &bands,
+        )?;
+        overlay(
+            &|s| s.seat_accel_body_m_s2[2],
+            "seat_accel_z.png",
+            "Driver-seat vertical acceleration",
+            "a_z [m/s²]",
+            &[],
+        )?;
+    }
     overlay(
         &|s| s.attitude_rad[0].to_degrees(),
         "roll.png",
@@ -764,23 +1018,12 @@ fn compare_scenario(
         })
         .unwrap_or(0);
     let cid = runs[0].corners[k].clone();
-    let span_series: Vec<Series> = per_run(&|s| s.corners[k].damper_position_m * 1e3)
+    let span_series: Vec<Series> = per_run(&|s| s.corners[k].damper_position_m * 1e3);
+    let span_y: Vec<Band> = runs
+        .iter()
+        .find_map(|r| r.spans[k])
+        .map(|(lo, hi)| Band::y(lo * 1e3, hi * 1e3, "bypass groove span (soft)"))
         .into_iter()
-        .chain(
-            runs.iter()
-                .find_map(|r| r.spans[k])
-                .into_iter()
-                .flat_map(|(lo, hi)| {
-                    let t_end = runs[0].samples.last().map_or(0.0, |s| s.time_s);
-                    [
-                        Series::new(
-                            "groove span start",
-                            vec![(0.0, lo * 1e3), (t_end, lo * 1e3)],
-                        ),
-                        Series::new("groove span end", vec![(0.0, hi * 1e3), (t_end, hi * 1e3)]),
-                    ]
-                }),
-        )
         .collect();
     line_plot(
         &out.join(format!("damper_position_{cid}.png")),
@@ -788,7 +1031,7 @@ fn compare_scenario(
         "time [s]",
         "piston position [mm]",
         &span_series,
-        &[],
+        &span_y,
     )?;
     // Where the piston spends its time against the groove span: % of the run per 1 mm.
     let hist: Vec<Series> = runs
@@ -826,6 +1069,7 @@ fn compare_scenario(
             from: lo * 1e3,
             to: hi * 1e3,
             label: "bypass groove span (soft)".into(),
+            across_y: false,
         })
         .into_iter()
         .collect();
@@ -868,10 +1112,24 @@ mod tests {
     /// Percentages compare in points, everything else relatively (issue 24's example).
     #[test]
     fn percentages_compare_in_points() {
-        assert_eq!(difference("roll overshoot [%]", 3.4, 22.4), "-19.0 pt");
-        assert_eq!(difference("peak roll [°]", 3.0, 4.0), "-25.0 %");
-        assert_eq!(difference("peak roll [°]", 1.0, 0.0), "–");
-        assert_eq!(difference("roll overshoot [%]", 1.0, 0.0), "+1.0 pt");
-        assert_eq!(difference("x [%]", f64::NAN, 1.0), "–");
+        let h = "/handling/x";
+        assert_eq!(difference(h, "roll overshoot [%]", 3.4, 22.4), "-19.0 pt");
+        assert_eq!(difference(h, "peak roll [°]", 3.0, 4.0), "-25.0 %");
+        assert_eq!(difference(h, "peak roll [°]", 1.0, 0.0), "–");
+        assert_eq!(difference(h, "roll overshoot [%]", 1.0, 0.0), "+1.0 pt");
+        assert_eq!(difference(h, "x [%]", f64::NAN, 1.0), "–");
+        // Within the step's tolerance: no ranking (0.4 % of a handling figure, 0.9 % of
+        // a comfort one), beyond it a difference.
+        assert!(difference(h, "peak roll [°]", 1.004, 1.0).starts_with('≈'));
+        assert!(difference("/comfort/aw_z_m_s2", "a_w [m/s²]", 1.009, 1.0).starts_with('≈'));
+        assert_eq!(difference(h, "peak roll [°]", 1.006, 1.0), "+0.6 %");
+    }
+
+    #[test]
+    fn three_significant_figures() {
+        assert_eq!(super::sig3(12.2386), "12.2");
+        assert_eq!(super::sig3(0.050777), "0.0508");
+        assert_eq!(super::sig3(1234.5), "1234");
+        assert_eq!(super::sig3(-3.14159), "-3.14");
     }
 }

@@ -403,6 +403,7 @@ fn span_band(d: &dyn Damper, scale: f64) -> Vec<Band> {
                 from: lo * scale,
                 to: hi * scale,
                 label: "bypass open".into(),
+                across_y: false,
             }]
         })
         .unwrap_or_default()

@@ -109,7 +109,9 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
         scenario.load_case = Some(case.clone());
     }
     let setup = RunSetup::load(scenario, a.damper.as_deref())?;
-    let record_every = a.telemetry.every(setup.scenario.dt_s)?;
+    let record_every = a
+        .telemetry
+        .every(setup.scenario.dt_s, setup.scenario.duration_s)?;
     let out = OutputDir::prepare(&a.out, &RUN_OUTPUTS, &[])?;
     let mut csv = CsvObserver::new(
         &out.join("timeseries.csv"),
@@ -153,7 +155,8 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     }
     let r = run(&setup, &mut obs, true)?;
     let metrics = crate::sim::report::run_metrics(&setup, &r);
-    if let Some(t) = trace {
+    if let Some(mut t) = trace {
+        t.add_metric_events(&metrics);
         // The metrics view: the headline figures, then all of metrics.json.
         let mut md = format!(
             "# {} — {}\n\n{}\n\n| metric | value |\n|---|---:|\n",

@@ -939,6 +939,7 @@ fn displacement_plot(path: &Path, runs: &[SwdRun], a_deg: f64, min_m: f64) -> an
             from: from.max(lo),
             to: hi,
             label: "S5.2.3 applies (≥ 5A)".into(),
+            across_y: false,
         }]
     } else {
         vec![]

@@ -61,6 +61,19 @@ pub struct Sample {
     pub corners: Vec<CornerOutput>,
 }
 
+/// Below this forward speed the sideslip is taken against it (a car at rest has no
+/// sideslip to speak of), m/s.
+pub const SIDESLIP_MIN_SPEED_M_S: f64 = 0.5;
+
+impl Sample {
+    /// Sideslip angle of the chassis CoM, rad: the angle of its velocity to the chassis
+    /// x axis, atan(vy / vx) (ISO 8855 β, positive with the velocity to the left), taken
+    /// against at least [`SIDESLIP_MIN_SPEED_M_S`].
+    pub fn sideslip_rad(&self) -> f64 {
+        self.velocity_body_m_s[1].atan2(self.velocity_body_m_s[0].abs().max(SIDESLIP_MIN_SPEED_M_S))
+    }
+}
+
 /// Static facts of a run, given to observers first.
 #[derive(Debug, Clone)]
 pub struct RunInfo {
@@ -875,6 +888,7 @@ pub fn columns(corners: &[CornerId]) -> Vec<String> {
         "steering_wheel_deg",
         "target_speed_m_s",
         "path_deviation_m",
+        "sideslip_deg",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -888,7 +902,7 @@ pub fn columns(corners: &[CornerId]) -> Vec<String> {
 }
 
 /// Per-corner column suffixes, in the order of [`row`].
-pub const CORNER_COLUMNS: [&str; 19] = [
+pub const CORNER_COLUMNS: [&str; 20] = [
     "suspension_travel_m",
     "damper_position_m",
     "damper_velocity_m_s",
@@ -908,6 +922,7 @@ pub const CORNER_COLUMNS: [&str; 19] = [
     "oil_temp_c",
     "damper_cavitating",
     "damper_heat_rejected_j",
+    "damper_energy_dissipated_j",
 ];
 
 /// Per-corner column suffixes of a semi-active run's controllers, after every
@@ -953,6 +968,7 @@ pub fn row_into(s: &Sample, r: &mut Vec<f64>) {
         s.steering_wheel_rad * d,
         s.target_speed_m_s,
         s.path_deviation_m,
+        s.sideslip_rad() * d,
     ]);
     for c in &s.corners {
         r.extend([
@@ -976,6 +992,7 @@ pub fn row_into(s: &Sample, r: &mut Vec<f64>) {
                 .map_or(c.damper.oil_temperature_c, |t| t.temperature_c),
             c.damper.cavitating,
             c.damper_thermal.map_or(0.0, |t| t.heat_rejected_j),
+            c.damper_thermal.map_or(0.0, |t| t.energy_dissipated_j),
         ]);
     }
     for c in &s.corners {

@@ -130,8 +130,7 @@ impl MetricsAccumulator {
         self.roll_rate_deg_s.push(rates[0] * deg);
         self.yaw_rate_deg_s.push(rates[2] * deg);
         self.ay.push(x.accel_body_m_s2[1]);
-        self.beta_deg
-            .push(x.velocity_body_m_s[1].atan2(x.velocity_body_m_s[0].abs().max(0.5)) * deg);
+        self.beta_deg.push(x.sideslip_rad() * deg);
         self.path_dev.push(x.path_deviation_m);
         if x.corners.len() == 4 {
             let fz: Vec<f64> = x.corners.iter().map(|c| c.tire.fz_n).collect();

@@ -9,7 +9,7 @@ use rerun::external::re_sdk_types::blueprint::components as bpc;
 use rerun::external::re_sdk_types::datatypes;
 
 use super::blueprint::{Container, Kind, Node, View};
-use super::{CHASSIS, DAMPER, Group, TIRE, plot_entity, run_color, scene_root};
+use super::{Group, group_of, plot_entity, run_color, scene_root};
 
 /// What the layout is built from.
 #[derive(Debug, Clone)]
@@ -32,9 +32,19 @@ pub struct LayoutSpec {
     pub groove_spans_mm: Vec<Option<(f64, f64)>>,
     /// The chassis link (its body's entity is `runs/<run>/vehicle/<link>`).
     pub chassis_link: String,
+    /// What each run records (hydraulic damper, semi-active), in run order.
+    pub kinds: Vec<super::RunKind>,
     /// Value ranges of the series over the runs (empty before the runs: the viewer then
     /// ranges the axes itself, over every series of an entity, including hidden ones).
     pub ranges: super::SeriesRanges,
+}
+
+impl LayoutSpec {
+    /// Does any run record signal `signal`?
+    fn recorded(&self, signal: &str) -> bool {
+        let g = group_of(signal);
+        self.kinds.iter().any(|k| k.records(g))
+    }
 }
 
 /// The axis range of series `series` of `path`, widened to include `extra`, with a margin.
@@ -95,21 +105,21 @@ pub fn camera_target(spec: &LayoutSpec) -> (String, [[f32; 3]; 2]) {
     )
 }
 
-/// A time-series view of signal `signal` (of corner `corner`, for a per-corner group) of
-/// group `g`, for every run.
-fn plot(spec: &LayoutSpec, title: String, g: &Group, signal: &str, corner: usize) -> View {
-    plot_with(spec, title, g, signal, corner, None)
+/// A time-series view of signal `signal` (of corner `corner`, for a per-corner group),
+/// for every run that records it.
+fn plot(spec: &LayoutSpec, title: String, signal: &str, corner: usize) -> View {
+    plot_with(spec, title, signal, corner, None)
 }
 
 /// [`plot`], its axis range widened to include `extra`.
 fn plot_with(
     spec: &LayoutSpec,
     title: String,
-    g: &Group,
     signal: &str,
     corner: usize,
     extra: Option<(f64, f64)>,
 ) -> View {
+    let g = group_of(signal);
     let path = g.path;
     let series = g.index(signal, corner, spec.corners.len());
     let n = g.series(spec.corners.len());
@@ -123,7 +133,8 @@ fn plot_with(
             .with_corner(bpc::Corner2D::RightTop)
             .with_visible(true),
     );
-    if spec.duration_s > LONG_RUN_S {
+    // A long run's fast signals open on a trailing window; the slow ones show it whole.
+    if spec.duration_s > LONG_RUN_S && g.rate == super::Rate::Full {
         let ns = |s: f64| datatypes::TimeInt((s * 1e9) as i64);
         v = v.property(
             "TimeAxis",
@@ -134,6 +145,9 @@ fn plot_with(
         );
     }
     for (i, run) in spec.runs.iter().enumerate() {
+        if !spec.kinds.get(i).copied().unwrap_or_default().records(g) {
+            continue;
+        }
         let [r, g, b] = run_color(i);
         let colors = (0..n).map(|k| {
             if k == series {
@@ -169,7 +183,7 @@ fn piston(spec: &LayoutSpec, k: usize) -> View {
         format!("{c} piston position [mm]")
     };
     let span = spec.groove_spans_mm.get(k).copied().flatten();
-    let mut v = plot_with(spec, title, &DAMPER, "position_mm", k, span);
+    let mut v = plot_with(spec, title, "position_mm", k, span);
     if let Some(g) = &spec.groove_run {
         let e = plot_entity("groove_span_mm", g);
         v = v
@@ -212,16 +226,14 @@ pub fn layout(spec: &LayoutSpec) -> Node {
                 plot(
                     spec,
                     "seat vertical acceleration [m/s²]".into(),
-                    &CHASSIS,
                     "seat_az_m_s2",
                     0,
                 ),
-                plot(spec, "roll angle [deg]".into(), &CHASSIS, "roll_deg", 0),
+                plot(spec, "roll angle [deg]".into(), "roll_deg", 0),
                 piston(spec, first),
                 plot(
                     spec,
                     format!("{} tyre load Fz [N]", corner(first)),
-                    &TIRE,
                     "fz_n",
                     first,
                 ),
@@ -238,23 +250,25 @@ pub fn layout(spec: &LayoutSpec) -> Node {
                 grid(
                     vec![
                         piston(spec, k),
-                        plot(spec, format!("{c} damper force [N]"), &DAMPER, "force_n", k),
+                        plot(spec, format!("{c} damper force [N]"), "force_n", k),
                         plot(
                             spec,
                             format!("{c} damper velocity [m/s]"),
-                            &DAMPER,
                             "velocity_m_s",
                             k,
                         ),
-                        plot(
-                            spec,
-                            format!("{c} bypass open fraction [-]"),
-                            &DAMPER,
-                            "bypass_open_fraction",
-                            k,
-                        ),
-                        plot(spec, format!("{c} tyre load Fz [N]"), &TIRE, "fz_n", k),
-                        plot(spec, format!("{c} lateral force Fy [N]"), &TIRE, "fy_n", k),
+                        if spec.recorded("bypass_open_fraction") {
+                            plot(
+                                spec,
+                                format!("{c} bypass open fraction [-]"),
+                                "bypass_open_fraction",
+                                k,
+                            )
+                        } else {
+                            plot(spec, format!("{c} longitudinal force Fx [N]"), "fx_n", k)
+                        },
+                        plot(spec, format!("{c} tyre load Fz [N]"), "fz_n", k),
+                        plot(spec, format!("{c} lateral force Fy [N]"), "fy_n", k),
                     ],
                     2,
                 )
@@ -269,41 +283,49 @@ pub fn layout(spec: &LayoutSpec) -> Node {
     } else {
         vec![first]
     };
-    let axle_tab = |name: &str, rows: &[(&str, &Group, &str)]| -> Node {
+    let all_corners: Vec<usize> = (0..spec.corners.len()).collect();
+    let corner_tab = |name: &str, ks: &[usize], rows: &[(&str, &str)]| -> Node {
         let views = rows
             .iter()
-            .flat_map(|&(title, g, signal)| {
-                axle_corners
-                    .iter()
-                    .map(move |&k| plot(spec, format!("{} {title}", corner(k)), g, signal, k))
+            .filter(|(_, signal)| spec.recorded(signal))
+            .flat_map(|&(title, signal)| {
+                ks.iter()
+                    .map(move |&k| plot(spec, format!("{} {title}", corner(k)), signal, k))
             })
             .collect();
-        grid(views, axle_corners.len() as u32).named(name).into()
+        grid(views, ks.len() as u32).named(name).into()
     };
-    tabs.push(axle_tab(
+    tabs.push(corner_tab(
         "damper internals",
+        &axle_corners,
         &[
-            (
-                "rebound chamber pressure [MPa]",
-                &DAMPER,
-                "rebound_pressure_mpa",
-            ),
+            ("rebound chamber pressure [MPa]", "rebound_pressure_mpa"),
             (
                 "compression chamber pressure [MPa]",
-                &DAMPER,
                 "compression_pressure_mpa",
             ),
-            ("bypass open fraction [-]", &DAMPER, "bypass_open_fraction"),
-            ("oil temperature [°C]", &DAMPER, "oil_temp_c"),
+            ("bypass open fraction [-]", "bypass_open_fraction"),
+            ("damper velocity [m/s]", "velocity_m_s"),
         ],
     ));
-    tabs.push(axle_tab(
-        "tyres",
+    tabs.push(corner_tab(
+        "thermal (whole run)",
+        &axle_corners,
         &[
-            ("lateral force Fy [N]", &TIRE, "fy_n"),
-            ("slip angle [deg]", &TIRE, "slip_angle_deg"),
-            ("longitudinal force Fx [N]", &TIRE, "fx_n"),
-            ("slip ratio [-]", &TIRE, "slip_ratio"),
+            ("oil temperature [°C]", "oil_temp_c"),
+            ("damping fade [-]", "damping_fade"),
+            ("energy dissipated [kJ]", "energy_dissipated_kj"),
+        ],
+    ));
+    tabs.push(corner_tab(
+        "tyres",
+        &all_corners,
+        &[
+            ("tyre load Fz [N]", "fz_n"),
+            ("lateral force Fy [N]", "fy_n"),
+            ("slip angle [deg]", "slip_angle_deg"),
+            ("longitudinal force Fx [N]", "fx_n"),
+            ("slip ratio [-]", "slip_ratio"),
         ],
     ));
     let handling = [
@@ -311,20 +333,34 @@ pub fn layout(spec: &LayoutSpec) -> Node {
         ("steering-wheel angle [deg]", "steering_wheel_deg"),
         ("yaw rate [deg/s]", "yaw_rate_deg_s"),
         ("lateral acceleration (body) [m/s²]", "ay_m_s2"),
+        ("sideslip angle [deg]", "sideslip_deg"),
         ("roll angle [deg]", "roll_deg"),
-        ("pitch angle [deg]", "pitch_deg"),
     ];
     tabs.push(
         grid(
             handling
                 .iter()
-                .map(|&(title, signal)| plot(spec, title.into(), &CHASSIS, signal, 0))
+                .map(|&(title, signal)| plot(spec, title.into(), signal, 0))
                 .collect(),
             2,
         )
         .named("handling")
         .into(),
     );
+    if spec.kinds.iter().any(|k| k.semi_active) {
+        tabs.push(corner_tab(
+            "control",
+            &axle_corners,
+            &[
+                ("valve command (0 hard, 1 soft) [-]", "valve_command"),
+                ("valve open fraction [-]", "valve_open_fraction"),
+                ("demanded force [N]", "demanded_force_n"),
+                ("achieved force [N]", "achieved_force_n"),
+                ("estimated body velocity [m/s]", "est_body_velocity_m_s"),
+                ("estimated damper velocity [m/s]", "est_damper_velocity_m_s"),
+            ],
+        ));
+    }
     // The camera follows the middle run's car, so that every car of a comparison is in view.
     let mid = spec.runs.len().saturating_sub(1) / 2;
     let y = spec.offsets_y_m.get(mid).copied().unwrap_or(0.0);
@@ -346,8 +382,14 @@ pub fn layout(spec: &LayoutSpec) -> Node {
         },
         spec.summary.clone(),
     );
-    let left = Container::new(Kind::Vertical, vec![view3d.into(), summary.into()])
-        .shares(vec![0.62, 0.38]);
+    // The run's events (groove exits and entries, wheel lift, the standards' instants, the
+    // peak roll): a click on one moves the time cursor there.
+    let events = View::new("TextLog", "events (click to go there)", "events");
+    let left = Container::new(
+        Kind::Vertical,
+        vec![view3d.into(), summary.into(), events.into()],
+    )
+    .shares(vec![0.52, 0.28, 0.20]);
     let right = Container::new(Kind::Tabs, tabs);
     Container::new(Kind::Horizontal, vec![left.into(), right.into()])
         .shares(vec![0.42, 0.58])
@@ -369,6 +411,13 @@ mod tests {
             offsets_y_m: (0..runs.len()).map(super::super::run_offset_y_m).collect(),
             groove_spans_mm: vec![Some((-17.0, 17.0)); corners.len()],
             chassis_link: "chassis".into(),
+            kinds: vec![
+                super::super::RunKind {
+                    hydraulic: true,
+                    semi_active: false,
+                };
+                runs.len()
+            ],
             ranges: Default::default(),
         }
     }
@@ -410,7 +459,7 @@ mod tests {
     #[test]
     fn a_view_shows_only_its_series_in_the_runs_colours() {
         let s = spec(&["fl", "fr", "rl", "rr"], &["vsa", "passive_soft"]);
-        let v = plot(&s, "t".into(), &TIRE, "fy_n", 2);
+        let v = plot(&s, "t".into(), "fy_n", 2);
         assert_eq!(v.overrides.len(), 2, "one override per run");
         // fy of rl: signal 2 of the tyre group, corner 2 of 4.
         assert_eq!(TIRE.index("fy_n", 2, 4), 10);
@@ -426,20 +475,17 @@ mod tests {
         let mut s = spec(&["fl"], &["vsa"]);
         s.ranges
             .insert("damper".into(), vec![(-5.0, 25.0); DAMPER.series(1)]);
-        let r = axis_range(&s, &DAMPER, 0, Some((-17.0, 17.0))).unwrap();
+        let r = axis_range(&s, 0, Some((-17.0, 17.0))).unwrap();
         assert!(
             (r[0] - (-17.0 - 2.1)).abs() < 1e-9 && (r[1] - (25.0 + 2.1)).abs() < 1e-9,
             "{r:?}"
         );
-        assert!(
-            axis_range(&s, &TIRE, 0, None).is_none(),
-            "no data, no range"
-        );
+        assert!(axis_range(&s, 0, None).is_none(), "no data, no range");
         // Roll that barely moves gets the smallest roll span (0.2 deg), not 1e-5 deg.
         s.ranges
             .insert("chassis".into(), vec![(0.0, 1e-5); CHASSIS.series(1)]);
         let roll = CHASSIS.index("roll_deg", 0, 1);
-        let r = axis_range(&s, &CHASSIS, roll, None).unwrap();
+        let r = axis_range(&s, roll, None).unwrap();
         assert!(r[1] - r[0] >= 0.2, "{r:?}");
     }
 }

@@ -30,6 +30,7 @@ use rerun::{RecordingStream, RecordingStreamBuilder};
 
 use crate::road::Road;
 use crate::sim::{Observer, RunInfo, Sample};
+use crate::vehicle::CornerOutput;
 use crate::vehicle::VehicleWorld;
 use crate::vehicle::urdf::LinkGeometry;
 
@@ -209,17 +210,8 @@ impl Recorder {
     }
 }
 
-/// Colours of the runs, in run order (Okabe–Ito, distinguishable with colour-blindness):
-/// each run's car, labels, tyre arrows and plot lines carry its colour.
-pub const RUN_COLORS: [[u8; 3]; 7] = [
-    [230, 159, 0],
-    [86, 180, 233],
-    [204, 121, 167],
-    [0, 158, 115],
-    [213, 94, 0],
-    [0, 114, 178],
-    [240, 228, 66],
-];
+/// Colours of the runs, in run order: the PNGs' ([`crate::plot::RUN_COLORS`]).
+pub use crate::plot::RUN_COLORS;
 
 /// The colour of run `index`.
 pub fn run_color(index: usize) -> [u8; 3] {
@@ -229,23 +221,105 @@ pub fn run_color(index: usize) -> [u8; 3] {
 /// Largest rate of the 3-D scene (body poses, tyre arrows), Hz. The viewer draws at most
 /// ~60 frames per second, and the motions drawn (body, wheel hop at 10–15 Hz) are resolved
 /// at 100 Hz; the plots keep the full recording rate.
-pub const SCENE_RATE_HZ: f64 = 100.0;
+pub const SCENE_RATE_HZ: f64 = 50.0;
 
-/// A group of plotted signals: one entity under `plots/` (per run). A per-corner group holds
-/// one series per signal and corner (signal-major: all corners of the first signal, then of
-/// the second, …); the chassis group one per signal. Every entity costs a 16-byte row id and
-/// an 8-byte time stamp per row, more than the value it carries and what dominated a
-/// recording's size at full rate: three entities instead of the 45 of one per signal and
-/// corner. The views pick their series out of a group (the others transparent and
-/// unnamed) and set their own axis range, so signals of any unit and scale can share one.
+/// How a series' value is read from a step: the same expression as its CSV column (the
+/// recording and `timeseries.csv` agree to the last bit, `tests/rerun/check_rrd.py`).
+#[derive(Clone, Copy)]
+pub(crate) enum Read {
+    /// From each corner's output.
+    Corner(fn(&CornerOutput) -> f64),
+    /// From the sample (chassis, driver).
+    Chassis(fn(&Sample) -> f64),
+    /// From each corner's semi-active controller.
+    Control(fn(&crate::control::ControlOutput) -> f64),
+    /// Each corner's damping fade (see [`FADE_VELOCITY_M_S`]); no CSV column.
+    Fade,
+}
+
+/// One plotted signal.
+pub(crate) struct Signal {
+    /// CSV column (`{c}` is the corner id, if per corner); empty if it has none.
+    pub(crate) csv: &'static str,
+    /// Scale from the CSV column to the plotted unit.
+    pub(crate) scale: f64,
+    /// Short name (legend, view lookup).
+    pub(crate) name: &'static str,
+    /// The smallest axis span a plot of it gets (in the plotted unit), so that a signal
+    /// that barely moves (roll on a straight road) is not magnified into what looks like a
+    /// response.
+    pub(crate) min_span: f64,
+    pub(crate) read: Read,
+}
+
+/// How often a group is recorded.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub(crate) enum Rate {
+    /// At the recording rate.
+    Full,
+    /// At [`SLOW_RATE_HZ`] (oil temperature, heat, fade: they change over minutes; the
+    /// forward speed), shown over the whole run.
+    Slow,
+}
+
+/// A group of plotted signals: one entity under `plots/` per run, of one quantity and
+/// unit — a per-corner signal (a series per corner), or a few chassis signals of one unit
+/// — so that an entity dragged into a new view brings only its own kind. Every entity
+/// costs a 16-byte row id and an 8-byte time stamp per row; the slow signals' lower rate
+/// and the recording's row budget ([`MAX_DEFAULT_ROWS`]) pay for them. The views pick
+/// their series out of a group (the others transparent and unnamed) and set their own axis
+/// range.
 pub(crate) struct Group {
+    /// Entity path under `plots/` (before `/<run>`).
     pub(crate) path: &'static str,
-    /// Per signal: CSV column (`{c}` is the corner id, if per corner), scale from the CSV
-    /// column to the plotted unit, short name, and the smallest axis span a plot of it
-    /// gets (in the plotted unit), so that a signal that barely moves (roll on a straight
-    /// road) is not magnified into what looks like a response.
-    pub(crate) signals: &'static [(&'static str, f64, &'static str, f64)],
+    pub(crate) signals: &'static [Signal],
+    /// One series per signal and corner (signal-major), else one per signal.
     pub(crate) per_corner: bool,
+    pub(crate) rate: Rate,
+    /// The runs that record it.
+    pub(crate) needs: Needs,
+}
+
+/// Which runs record a group.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub(crate) enum Needs {
+    /// Every run.
+    All,
+    /// Runs with a hydraulic damper (chamber pressures, bypass): a passive force law has
+    /// none, and its constant zeros would cost as much as a signal.
+    Hydraulic,
+    /// Semi-active runs (the controllers' signals).
+    SemiActive,
+}
+
+/// What a run's dampers provide, for the groups it records.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Default)]
+pub struct RunKind {
+    /// A hydraulic damper model (pressures, bypass fraction).
+    pub hydraulic: bool,
+    /// Semi-active (a controller per corner).
+    pub semi_active: bool,
+}
+
+impl RunKind {
+    /// Of these dampers.
+    pub fn of(dampers: &[std::sync::Arc<dyn crate::damper::Damper>]) -> Self {
+        Self {
+            hydraulic: dampers
+                .iter()
+                .any(|d| d.bypass_span_m().is_some() || d.element_flows(0.0, 0.1).is_some()),
+            semi_active: dampers.iter().any(|d| d.semi_active().is_some()),
+        }
+    }
+
+    /// Does a run of this kind record `g`?
+    pub(crate) fn records(&self, g: &Group) -> bool {
+        match g.needs {
+            Needs::All => true,
+            Needs::Hydraulic => self.hydraulic,
+            Needs::SemiActive => self.semi_active,
+        }
+    }
 }
 
 impl Group {
@@ -257,7 +331,7 @@ impl Group {
     /// The smallest axis span of series `series` for `corners` corners.
     pub(crate) fn min_span(&self, series: usize, corners: usize) -> f64 {
         let per = if self.per_corner { corners.max(1) } else { 1 };
-        self.signals.get(series / per).map_or(0.0, |s| s.3)
+        self.signals.get(series / per).map_or(0.0, |s| s.min_span)
     }
 
     /// Index of signal `name` (of corner `corner` for a per-corner group) among the series.
@@ -265,7 +339,7 @@ impl Group {
         let i = self
             .signals
             .iter()
-            .position(|s| s.2 == name)
+            .position(|s| s.name == name)
             .unwrap_or_else(|| panic!("no signal {name} in plots/{}", self.path));
         if self.per_corner {
             i * corners + corner
@@ -273,71 +347,408 @@ impl Group {
             i
         }
     }
+
+    /// Append this group's row of `s` (in series order) to `out`; `fade` per corner.
+    fn push_row(&self, s: &Sample, fade: &[f64], out: &mut Vec<f64>) {
+        for sig in self.signals {
+            let k = sig.scale;
+            match sig.read {
+                Read::Corner(f) => out.extend(s.corners.iter().map(|c| f(c) * k)),
+                Read::Chassis(f) => out.push(f(s) * k),
+                Read::Control(f) => out.extend(
+                    s.corners
+                        .iter()
+                        .map(|c| c.control.as_ref().map_or(f64::NAN, f) * k),
+                ),
+                Read::Fade => out.extend(fade.iter().map(|x| x * k)),
+            }
+        }
+    }
 }
 
-/// The damper signals, per corner.
-pub(crate) const DAMPER: Group = Group {
-    path: "damper",
+/// Degrees per radian, as the CSV converts.
+const DEG: f64 = 180.0 / std::f64::consts::PI;
+
+macro_rules! corner_group {
+    ($name:ident, $path:literal, $csv:literal, $scale:expr, $short:literal, $span:expr, $read:expr) => {
+        pub(crate) const $name: Group = Group {
+            path: $path,
+            signals: &[Signal {
+                csv: $csv,
+                scale: $scale,
+                name: $short,
+                min_span: $span,
+                read: Read::Corner($read),
+            }],
+            per_corner: true,
+            rate: Rate::Full,
+            needs: Needs::All,
+        };
+    };
+}
+
+corner_group!(
+    POSITION,
+    "damper/position_mm",
+    "{c}_damper_position_m",
+    1e3,
+    "position_mm",
+    5.0,
+    |c| c.damper_position_m
+);
+corner_group!(
+    VELOCITY,
+    "damper/velocity_m_s",
+    "{c}_damper_velocity_m_s",
+    1.0,
+    "velocity_m_s",
+    0.05,
+    |c| c.damper_velocity_m_s
+);
+corner_group!(
+    FORCE,
+    "damper/force_n",
+    "{c}_damper_force_n",
+    1.0,
+    "force_n",
+    100.0,
+    |c| c.damper.force_n
+);
+
+/// A per-corner signal.
+const fn corner_signal(
+    csv: &'static str,
+    scale: f64,
+    name: &'static str,
+    min_span: f64,
+    read: fn(&CornerOutput) -> f64,
+) -> Signal {
+    Signal {
+        csv,
+        scale,
+        name,
+        min_span,
+        read: Read::Corner(read),
+    }
+}
+
+/// The bypass open fraction (hydraulic dampers).
+pub(crate) const BYPASS: Group = Group {
+    path: "damper/bypass_open_fraction",
+    signals: &[corner_signal(
+        "{c}_bypass_open_fraction",
+        1.0,
+        "bypass_open_fraction",
+        0.2,
+        |c| c.damper.bypass_open_fraction,
+    )],
+    per_corner: true,
+    rate: Rate::Full,
+    needs: Needs::Hydraulic,
+};
+
+/// Rebound and compression chamber pressures, MPa (hydraulic dampers).
+pub(crate) const PRESSURE: Group = Group {
+    path: "damper/pressure_mpa",
     signals: &[
-        ("{c}_damper_position_m", 1e3, "position_mm", 5.0),
-        ("{c}_damper_velocity_m_s", 1.0, "velocity_m_s", 0.05),
-        ("{c}_damper_force_n", 1.0, "force_n", 100.0),
-        ("{c}_bypass_open_fraction", 1.0, "bypass_open_fraction", 0.2),
-        (
+        corner_signal(
             "{c}_rebound_chamber_pressure_pa",
             1e-6,
             "rebound_pressure_mpa",
             0.2,
+            |c| c.damper.rebound_chamber_pressure_pa,
         ),
-        (
+        corner_signal(
             "{c}_compression_chamber_pressure_pa",
             1e-6,
             "compression_pressure_mpa",
             0.2,
+            |c| c.damper.compression_chamber_pressure_pa,
         ),
-        ("{c}_oil_temp_c", 1.0, "oil_temp_c", 2.0),
     ],
     per_corner: true,
+    rate: Rate::Full,
+    needs: Needs::Hydraulic,
 };
 
-/// The tyre signals, per corner.
-pub(crate) const TIRE: Group = Group {
-    path: "tire",
+/// The tyre's two slips per corner: longitudinal slip ratio [-] and slip angle [deg] (one
+/// entity: every entity costs 24 bytes a row, and the two are read together).
+pub(crate) const SLIP: Group = Group {
+    path: "tire/slip",
     signals: &[
-        ("{c}_tire_fz_n", 1.0, "fz_n", 200.0),
-        ("{c}_tire_fx_n", 1.0, "fx_n", 100.0),
-        ("{c}_tire_fy_n", 1.0, "fy_n", 100.0),
-        ("{c}_slip_ratio", 1.0, "slip_ratio", 0.01),
-        ("{c}_slip_angle_deg", 1.0, "slip_angle_deg", 0.2),
+        corner_signal("{c}_slip_ratio", 1.0, "slip_ratio", 0.01, |c| c.tire.kappa),
+        corner_signal("{c}_slip_angle_deg", 1.0, "slip_angle_deg", 0.2, |c| {
+            c.tire.alpha_rad * DEG
+        }),
     ],
     per_corner: true,
+    rate: Rate::Full,
+    needs: Needs::All,
 };
 
-/// The chassis, seat and driver signals (body-frame accelerations, kinematic).
-pub(crate) const CHASSIS: Group = Group {
-    path: "chassis",
+/// Tyre forces Fz, Fx, Fy per corner, N.
+pub(crate) const TIRE_FORCE: Group = Group {
+    path: "tire/force_n",
     signals: &[
-        ("ax_m_s2", 1.0, "ax_m_s2", 0.2),
-        ("ay_m_s2", 1.0, "ay_m_s2", 0.2),
-        ("az_m_s2", 1.0, "az_m_s2", 0.2),
-        ("seat_az_m_s2", 1.0, "seat_az_m_s2", 0.2),
-        ("roll_deg", 1.0, "roll_deg", 0.2),
-        ("pitch_deg", 1.0, "pitch_deg", 0.2),
-        ("steering_wheel_deg", 1.0, "steering_wheel_deg", 2.0),
-        ("yaw_rate_deg_s", 1.0, "yaw_rate_deg_s", 1.0),
-        ("vx_m_s", 1.0, "speed_m_s", 1.0),
+        corner_signal("{c}_tire_fz_n", 1.0, "fz_n", 200.0, |c| c.tire.fz_n),
+        corner_signal("{c}_tire_fx_n", 1.0, "fx_n", 100.0, |c| c.tire.fx_n),
+        corner_signal("{c}_tire_fy_n", 1.0, "fy_n", 100.0, |c| c.tire.fy_n),
     ],
+    per_corner: true,
+    rate: Rate::Full,
+    needs: Needs::All,
+};
+
+macro_rules! chassis_signal {
+    ($csv:literal, $short:literal, $span:expr, $read:expr) => {
+        Signal {
+            csv: $csv,
+            scale: 1.0,
+            name: $short,
+            min_span: $span,
+            read: Read::Chassis($read),
+        }
+    };
+}
+
+macro_rules! chassis_group {
+    ($name:ident, $path:literal, [$($sig:expr),+ $(,)?]) => {
+        pub(crate) const $name: Group = Group {
+            path: $path,
+            signals: &[$($sig),+],
+            per_corner: false,
+            rate: Rate::Full,
+            needs: Needs::All,
+        };
+    };
+}
+
+chassis_group!(
+    ACCEL,
+    "chassis/accel_m_s2",
+    [
+        chassis_signal!("ax_m_s2", "ax_m_s2", 0.2, |s| s.accel_body_m_s2[0]),
+        chassis_signal!("ay_m_s2", "ay_m_s2", 0.2, |s| s.accel_body_m_s2[1]),
+        chassis_signal!("az_m_s2", "az_m_s2", 0.2, |s| s.accel_body_m_s2[2]),
+        chassis_signal!("seat_az_m_s2", "seat_az_m_s2", 0.2, |s| s
+            .seat_accel_body_m_s2[2]),
+    ]
+);
+chassis_group!(
+    ANGLE,
+    "chassis/angle_deg",
+    [
+        chassis_signal!("roll_deg", "roll_deg", 0.2, |s| s.attitude_rad[0] * DEG),
+        chassis_signal!("pitch_deg", "pitch_deg", 0.2, |s| s.attitude_rad[1] * DEG),
+        chassis_signal!("sideslip_deg", "sideslip_deg", 0.2, |s| s.sideslip_rad()
+            * DEG),
+        chassis_signal!("steering_wheel_deg", "steering_wheel_deg", 2.0, |s| s
+            .steering_wheel_rad
+            * DEG),
+    ]
+);
+chassis_group!(
+    YAW_RATE,
+    "chassis/yaw_rate_deg_s",
+    [chassis_signal!(
+        "yaw_rate_deg_s",
+        "yaw_rate_deg_s",
+        1.0,
+        |s| s.rates_body_rad_s[2] * DEG
+    ),]
+);
+/// Forward speed, at [`SLOW_RATE_HZ`]: the car's inertia makes it change over seconds, and
+/// a single-series entity at the full rate costs 36 bytes a row for 8 of value.
+pub(crate) const SPEED: Group = Group {
+    path: "chassis/speed_m_s",
+    signals: &[chassis_signal!("vx_m_s", "speed_m_s", 1.0, |s| s.velocity_body_m_s[0])],
     per_corner: false,
+    rate: Rate::Slow,
+    needs: Needs::All,
 };
 
-/// Every group, in the order of a block's scalar columns.
-pub(crate) const GROUPS: [&Group; 3] = [&DAMPER, &TIRE, &CHASSIS];
+/// Oil temperature, per corner, at [`SLOW_RATE_HZ`].
+pub(crate) const OIL_TEMP: Group = Group {
+    path: "thermal/oil_temp_c",
+    signals: &[Signal {
+        csv: "{c}_oil_temp_c",
+        scale: 1.0,
+        name: "oil_temp_c",
+        min_span: 2.0,
+        read: Read::Corner(|c| {
+            c.damper_thermal
+                .map_or(c.damper.oil_temperature_c, |t| t.temperature_c)
+        }),
+    }],
+    per_corner: true,
+    rate: Rate::Slow,
+    needs: Needs::All,
+};
+
+/// Energy dissipated in each damper and heat given to the air so far, kJ.
+pub(crate) const HEAT: Group = Group {
+    path: "thermal/energy_kj",
+    signals: &[
+        Signal {
+            csv: "{c}_damper_energy_dissipated_j",
+            scale: 1e-3,
+            name: "energy_dissipated_kj",
+            min_span: 1.0,
+            read: Read::Corner(|c| c.damper_thermal.map_or(0.0, |t| t.energy_dissipated_j)),
+        },
+        Signal {
+            csv: "{c}_damper_heat_rejected_j",
+            scale: 1e-3,
+            name: "heat_rejected_kj",
+            min_span: 1.0,
+            read: Read::Corner(|c| c.damper_thermal.map_or(0.0, |t| t.heat_rejected_j)),
+        },
+    ],
+    per_corner: true,
+    rate: Rate::Slow,
+    needs: Needs::All,
+};
+
+/// Damping fade per corner (see [`FADE_VELOCITY_M_S`]).
+pub(crate) const FADE: Group = Group {
+    path: "thermal/damping_fade",
+    signals: &[Signal {
+        csv: "",
+        scale: 1.0,
+        name: "damping_fade",
+        min_span: 0.05,
+        read: Read::Fade,
+    }],
+    per_corner: true,
+    rate: Rate::Slow,
+    needs: Needs::All,
+};
+
+macro_rules! control_group {
+    ($name:ident, $path:literal, $csv:literal, $short:literal, $span:expr, $read:expr) => {
+        pub(crate) const $name: Group = Group {
+            path: $path,
+            signals: &[Signal {
+                csv: $csv,
+                scale: 1.0,
+                name: $short,
+                min_span: $span,
+                read: Read::Control($read),
+            }],
+            per_corner: true,
+            rate: Rate::Full,
+            needs: Needs::SemiActive,
+        };
+    };
+}
+
+control_group!(
+    VALVE_COMMAND,
+    "control/valve_command",
+    "{c}_valve_command",
+    "valve_command",
+    0.2,
+    |k| k.valve_command
+);
+control_group!(
+    VALVE_OPEN,
+    "control/valve_open_fraction",
+    "{c}_valve_open_fraction",
+    "valve_open_fraction",
+    0.2,
+    |k| k.valve_open_fraction
+);
+control_group!(
+    DEMANDED,
+    "control/demanded_force_n",
+    "{c}_demanded_force_n",
+    "demanded_force_n",
+    100.0,
+    |k| k.demanded_force_n
+);
+control_group!(
+    ACHIEVED,
+    "control/achieved_force_n",
+    "{c}_achieved_force_n",
+    "achieved_force_n",
+    100.0,
+    |k| k.achieved_force_n
+);
+control_group!(
+    EST_BODY_V,
+    "control/est_body_velocity_m_s",
+    "{c}_est_body_velocity_m_s",
+    "est_body_velocity_m_s",
+    0.05,
+    |k| k.est_body_velocity_m_s
+);
+control_group!(
+    EST_DAMPER_V,
+    "control/est_damper_velocity_m_s",
+    "{c}_est_damper_velocity_m_s",
+    "est_damper_velocity_m_s",
+    0.05,
+    |k| k.est_damper_velocity_m_s
+);
+
+/// Every group a recording may hold, in the order of a block's scalar columns (a run
+/// records those that apply to it, [`groups_for`]).
+pub(crate) const GROUPS: [&Group; 20] = [
+    &POSITION,
+    &VELOCITY,
+    &FORCE,
+    &BYPASS,
+    &PRESSURE,
+    &TIRE_FORCE,
+    &SLIP,
+    &ACCEL,
+    &ANGLE,
+    &YAW_RATE,
+    &SPEED,
+    &OIL_TEMP,
+    &HEAT,
+    &FADE,
+    &VALVE_COMMAND,
+    &VALVE_OPEN,
+    &DEMANDED,
+    &ACHIEVED,
+    &EST_BODY_V,
+    &EST_DAMPER_V,
+];
+
+/// The groups a run of `kind` records.
+pub(crate) fn groups_for(kind: RunKind) -> Vec<&'static Group> {
+    GROUPS.iter().copied().filter(|g| kind.records(g)).collect()
+}
+
+/// The group that holds signal `name`.
+pub(crate) fn group_of(name: &str) -> &'static Group {
+    GROUPS
+        .iter()
+        .copied()
+        .find(|g| g.signals.iter().any(|s| s.name == name))
+        .unwrap_or_else(|| panic!("no plotted signal {name}"))
+}
+
+/// Rate of the slow signals (oil temperature, heat, damping fade, forward speed), Hz.
+pub const SLOW_RATE_HZ: f64 = 10.0;
+
+/// Damper velocity of the damping fade, m/s (extension): the fade is the damper's force
+/// at this velocity, at the piston position and oil temperature of the moment, over the
+/// same at the run's first recorded position and temperature (1: none).
+pub const FADE_VELOCITY_M_S: f64 = 0.3;
+
+/// Default most rows of a run's recording: a longer run is recorded every n-th step,
+/// the n that keeps it within this (about 30–40 MB a run; `--rrd-rate-hz` overrides).
+pub const MAX_DEFAULT_ROWS: usize = 60_000;
 
 /// Rows of one block.
 #[derive(Default)]
 struct Block {
     /// Times of the plot rows.
     times: Vec<f64>,
+    /// Times of the slow groups' rows.
+    slow_times: Vec<f64>,
     /// Per plot entity, its series' values row after row.
     scalars: Vec<Vec<f64>>,
     /// Times of the scene rows.
@@ -345,16 +756,20 @@ struct Block {
     poses: Vec<Vec<([f32; 3], [f32; 4])>>,
     /// Tyre force arrows, the corners' arrows row after row.
     arrows: Vec<([f32; 3], [f32; 3])>,
+    /// Dampers (top mount, lower mount) and their colour, the corners' row after row.
+    dampers: Vec<([[f32; 3]; 2], rerun::Color)>,
 }
 
 impl Block {
     /// Empty every column, keeping its allocation.
     fn clear(&mut self) {
         self.times.clear();
+        self.slow_times.clear();
         self.scalars.iter_mut().for_each(Vec::clear);
         self.scene_times.clear();
         self.poses.iter_mut().for_each(Vec::clear);
         self.arrows.clear();
+        self.dampers.clear();
     }
 }
 
@@ -372,6 +787,8 @@ struct Layout {
         rapier3d_f64::math::Pose,
     )>,
     corners: Vec<String>,
+    /// The groups recorded, one per scalar column.
+    groups: Vec<&'static Group>,
     /// Plot entity (under `plots/`) and number of series it holds, one per scalar column.
     scalar_paths: Vec<(String, usize)>,
 }
@@ -443,15 +860,28 @@ fn send_block(rec: &RecordingStream, l: &Layout, b: &Block) -> anyhow::Result<()
                 [column.clone()],
                 a.columns(std::iter::repeat_n(l.corners.len(), b.scene_times.len()))?,
             )?;
+            let e = format!("{}vehicle/dampers", l.scene);
+            let d = rerun::LineStrips3D::update_fields()
+                .with_strips(b.dampers.iter().map(|d| d.0))
+                .with_colors(b.dampers.iter().map(|d| d.1));
+            rec.send_columns(
+                e.as_str(),
+                [column.clone()],
+                d.columns(std::iter::repeat_n(l.corners.len(), b.scene_times.len()))?,
+            )?;
         }
     }
-    if b.times.is_empty() {
-        return Ok(());
-    }
-    // One time column per block; its buffer is shared by every entity's chunk.
-    let column = rerun::TimeColumn::new_duration_secs("sim_time", b.times.iter().copied());
-    let rows = b.times.len();
-    for ((p, n), v) in l.scalar_paths.iter().zip(&b.scalars) {
+    // One time column per rate and block; its buffer is shared by every entity's chunk.
+    let full = rerun::TimeColumn::new_duration_secs("sim_time", b.times.iter().copied());
+    let slow = rerun::TimeColumn::new_duration_secs("sim_time", b.slow_times.iter().copied());
+    for (((p, n), v), g) in l.scalar_paths.iter().zip(&b.scalars).zip(&l.groups) {
+        let (column, rows) = match g.rate {
+            Rate::Full => (&full, b.times.len()),
+            Rate::Slow => (&slow, b.slow_times.len()),
+        };
+        if rows == 0 {
+            continue;
+        }
         rec.send_columns(
             l.plot(p).as_str(),
             [column.clone()],
@@ -470,10 +900,33 @@ pub struct RunTrace {
     color: [u8; 3],
     every: usize,
     scene_every: usize,
+    /// Every how many steps the slow groups are recorded (set from the step at init).
+    slow_every: usize,
     count: usize,
+    /// Per corner, the damper's mounts in the chassis link's frame (top, lower at design)
+    /// and its travel per unit wheel travel; the chassis link.
+    damper_mounts: Vec<([f64; 3], [f64; 3], f64)>,
+    chassis_link: String,
+    /// Events of the run (time, level, text), sent as a `TextLog` at `events/<run>`.
+    events: Vec<(f64, &'static str, String)>,
+    /// Per corner: inside the grooves (bypass open), wheel off the ground, and the time of
+    /// the last groove event (a piston near a groove end would otherwise log one per
+    /// oscillation).
+    corner_events: Vec<CornerEventState>,
+    /// Largest |roll| so far and its time.
+    peak_roll: (f64, f64),
+    /// Dampers per corner (for the damping fade), and each corner's reference: piston
+    /// position, oil temperature and force at the first slow row.
+    dampers: Vec<std::sync::Arc<dyn crate::damper::Damper>>,
+    fade_ref: Option<Vec<(f64, f64, f64)>>,
+    fade: Vec<f64>,
     recorder: Recorder,
     layout: Option<Layout>,
     offset_y: f32,
+    /// Where this trace draws the road mesh: sideways offsets from its own scene, m, one
+    /// copy each (a comparison draws the first run's road once, under every car); empty:
+    /// none.
+    road_copies_y_m: Vec<f32>,
     block: Block,
     rows: usize,
     /// The driven path (x, y, heading), a point every [`PATH_STEP_M`], for the road surface.
@@ -489,6 +942,66 @@ pub struct RunTrace {
     /// Blocks the sender thread has finished with, for reuse (no fresh pages per block).
     spent: Option<mpsc::Receiver<Block>>,
 }
+
+/// Per-corner state of the event detector.
+struct CornerEventState {
+    /// Inside the grooves (None: the damper has no bypass).
+    in_groove: Option<bool>,
+    lifted: bool,
+    last_groove_event_s: f64,
+    /// Groove crossings not listed since the last listed one.
+    suppressed: usize,
+}
+
+/// A wheel has lifted at or below this tyre load, N.
+pub const WHEEL_LIFT_N: f64 = 1.0;
+/// A lifted wheel is back on the ground above this load, N.
+pub const WHEEL_LAND_N: f64 = 50.0;
+/// Least time between listed groove events of one corner, s (a rough road moves a piston
+/// across a groove end many times a second).
+pub const GROOVE_EVENT_GAP_S: f64 = 0.5;
+/// Most events listed per run.
+pub const MAX_EVENTS: usize = 400;
+
+/// The instants of the standards, from a run's metrics: pointer and event text.
+pub const METRIC_INSTANTS: &[(&str, &str)] = &[
+    (
+        "/handling/sine_with_dwell/beginning_of_steer_s",
+        "FMVSS 126: beginning of steer (BOS)",
+    ),
+    (
+        "/handling/sine_with_dwell/completion_of_steer_s",
+        "FMVSS 126: completion of steer (COS); yaw-rate ratios at COS + 1.00 s and + 1.75 s",
+    ),
+    (
+        "/handling/sine_with_dwell/peak_yaw_rate_time_s",
+        "FMVSS 126: first peak of yaw rate",
+    ),
+    (
+        "/handling/step_steer/t0_s",
+        "ISO 7401: steering at 50 % of its step (t0)",
+    ),
+    (
+        "/handling/fishhook/reversal_s",
+        "NHTSA fishhook: steering reversal",
+    ),
+    (
+        "/road_holding/corners/fl/first_wheel_lift_s",
+        "fl: first wheel lift",
+    ),
+    (
+        "/road_holding/corners/fr/first_wheel_lift_s",
+        "fr: first wheel lift",
+    ),
+    (
+        "/road_holding/corners/rl/first_wheel_lift_s",
+        "rl: first wheel lift",
+    ),
+    (
+        "/road_holding/corners/rr/first_wheel_lift_s",
+        "rr: first wheel lift",
+    ),
+];
 
 /// Spacing of the recorded driven path, m.
 const PATH_STEP_M: f64 = 0.1;
@@ -514,10 +1027,20 @@ impl RunTrace {
             color: run_color(index),
             every,
             scene_every: scene_every.max(every),
+            slow_every: 1,
             count: 0,
+            dampers: Vec::new(),
+            events: Vec::new(),
+            corner_events: Vec::new(),
+            peak_roll: (0.0, 0.0),
+            damper_mounts: Vec::new(),
+            chassis_link: String::new(),
+            fade_ref: None,
+            fade: Vec::new(),
             recorder,
             layout: None,
             offset_y,
+            road_copies_y_m: vec![0.0],
             block: Block::default(),
             rows: 0,
             path: Vec::new(),
@@ -527,6 +1050,168 @@ impl RunTrace {
             worker: None,
             spent: None,
         }
+    }
+
+    /// Draw the road once for several runs of one scenario: under this run's car and
+    /// under each of the cars `offsets_y_m` to the side (relative to this run's scene,
+    /// m); an empty list draws none. Saves a mesh per run (about 0.8 MB for 30 s).
+    pub fn with_road_copies(mut self, offsets_y_m: Vec<f32>) -> Self {
+        self.road_copies_y_m = offsets_y_m;
+        self
+    }
+
+    /// Add the instants a standard defines, read from the run's `metrics` (beginning and
+    /// completion of steer, peak yaw rate, step-steer start, fishhook reversal, first
+    /// wheel lifts), as events.
+    pub fn add_metric_events(&mut self, metrics: &serde_json::Value) {
+        for (pointer, what) in METRIC_INSTANTS {
+            if let Some(t) = metrics.pointer(pointer).and_then(serde_json::Value::as_f64) {
+                self.events.push((t, "INFO", (*what).to_string()));
+            }
+        }
+        for side in ["left", "right"] {
+            let p = format!("/handling/two_wheel_lift/{side}/first_lift_s");
+            if let Some(t) = metrics.pointer(&p).and_then(serde_json::Value::as_f64) {
+                self.events
+                    .push((t, "WARN", format!("two-wheel lift: {side} side")));
+            }
+        }
+        if let Some(v) = metrics
+            .pointer("/handling/iso3888_2/cones_hit")
+            .and_then(serde_json::Value::as_u64)
+            .filter(|&n| n > 0)
+        {
+            self.events.push((
+                self.recorded_s.map_or(0.0, |r| r.1),
+                "WARN",
+                format!("ISO 3888-2: {v} cone lane edge(s) hit (see metrics.json handling.iso3888_2.violations)"),
+            ));
+        }
+    }
+
+    /// Detect this step's events: groove exits and entries, wheel lift and landing, the
+    /// peak roll.
+    fn detect_events(&mut self, s: &Sample) {
+        if self.corner_events.len() != s.corners.len() {
+            self.corner_events = s
+                .corners
+                .iter()
+                .map(|c| CornerEventState {
+                    in_groove: c
+                        .damper
+                        .bypass_open_fraction
+                        .is_finite()
+                        .then_some(c.damper.bypass_open_fraction >= 0.5),
+                    lifted: c.tire.fz_n <= WHEEL_LIFT_N,
+                    last_groove_event_s: f64::NEG_INFINITY,
+                    suppressed: 0,
+                })
+                .collect();
+        }
+        let roll = s.attitude_rad[0].to_degrees();
+        if roll.abs() > self.peak_roll.0.abs() {
+            self.peak_roll = (roll, s.time_s);
+        }
+        let ids = self
+            .layout
+            .as_ref()
+            .map(|l| l.corners.clone())
+            .unwrap_or_default();
+        for ((c, e), id) in s.corners.iter().zip(&mut self.corner_events).zip(&ids) {
+            let f = c.damper.bypass_open_fraction;
+            if let Some(inside) = e.in_groove {
+                // Hysteresis: out below a quarter open, in above three quarters.
+                let now = if inside { f >= 0.25 } else { f > 0.75 };
+                if now != inside {
+                    e.in_groove = Some(now);
+                    if s.time_s - e.last_groove_event_s >= GROOVE_EVENT_GAP_S {
+                        let text = if now {
+                            format!(
+                                "{id}: piston back in the grooves (soft), at {:.1} mm",
+                                c.damper_position_m * 1e3
+                            )
+                        } else {
+                            format!(
+                                "{id}: piston out of the grooves (hard), at {:.1} mm",
+                                c.damper_position_m * 1e3
+                            )
+                        };
+                        let extra = std::mem::take(&mut e.suppressed);
+                        let text = if extra > 0 {
+                            format!(
+                                "{text} ({extra} crossings in the {GROOVE_EVENT_GAP_S} s before not listed)"
+                            )
+                        } else {
+                            text
+                        };
+                        self.events.push((s.time_s, "INFO", text));
+                        e.last_groove_event_s = s.time_s;
+                    } else {
+                        e.suppressed += 1;
+                    }
+                }
+            }
+            let lifted = if e.lifted {
+                c.tire.fz_n < WHEEL_LAND_N
+            } else {
+                c.tire.fz_n <= WHEEL_LIFT_N
+            };
+            if lifted != e.lifted {
+                e.lifted = lifted;
+                self.events.push((
+                    s.time_s,
+                    if lifted { "WARN" } else { "INFO" },
+                    if lifted {
+                        format!("{id}: wheel lifts off")
+                    } else {
+                        format!("{id}: wheel back on the ground")
+                    },
+                ));
+            }
+        }
+    }
+
+    /// Send the events (time order) as a `TextLog` at `events/<run>`.
+    fn send_events(&mut self) -> anyhow::Result<()> {
+        if self.peak_roll.0 != 0.0 {
+            self.events.push((
+                self.peak_roll.1,
+                "INFO",
+                format!("peak roll {:.2}°", self.peak_roll.0),
+            ));
+        }
+        self.events.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if self.events.len() > MAX_EVENTS {
+            let n = self.events.len() - MAX_EVENTS;
+            self.events.truncate(MAX_EVENTS);
+            let t = self.events.last().map_or(0.0, |e| e.0);
+            self.events.push((
+                t,
+                "WARN",
+                format!("{n} later events not listed (at most {MAX_EVENTS})"),
+            ));
+        }
+        if self.events.is_empty() {
+            return Ok(());
+        }
+        let e = format!("events/{}", self.key);
+        let times =
+            rerun::TimeColumn::new_duration_secs("sim_time", self.events.iter().map(|e| e.0));
+        let log = rerun::TextLog::update_fields()
+            .with_many_text(
+                self.events
+                    .iter()
+                    .map(|e| format!("{}: {}", self.name, e.2)),
+            )
+            .with_many_level(self.events.iter().map(|e| e.1));
+        for rec in &self.recorder.streams {
+            rec.send_columns(
+                e.as_str(),
+                [times.clone()],
+                log.clone().columns_of_unit_batches()?,
+            )?;
+        }
+        Ok(())
     }
 
     /// Number of recorded rows.
@@ -549,6 +1234,7 @@ impl RunTrace {
         let scene_cap = cap / (self.scene_every / self.every).max(1) + 1;
         Block {
             times: Vec::with_capacity(cap),
+            slow_times: Vec::new(),
             scalars: l
                 .scalar_paths
                 .iter()
@@ -557,6 +1243,41 @@ impl RunTrace {
             scene_times: Vec::with_capacity(scene_cap),
             poses: vec![Vec::with_capacity(scene_cap); l.links.len()],
             arrows: Vec::with_capacity(scene_cap * l.corners.len()),
+            dampers: Vec::with_capacity(scene_cap * l.corners.len()),
+        }
+    }
+
+    /// Each corner's damping fade at this step (see [`FADE_VELOCITY_M_S`]); the first call
+    /// sets the references.
+    fn update_fade(&mut self, s: &Sample) {
+        let temp = |c: &CornerOutput| {
+            c.damper_thermal
+                .map_or(c.damper.oil_temperature_c, |t| t.temperature_c)
+        };
+        let force = |d: &dyn crate::damper::Damper, x: f64, t: f64| {
+            d.evaluate_at_temperature(x, FADE_VELOCITY_M_S, t)
+                .force_n
+                .abs()
+        };
+        let refs = self.fade_ref.get_or_insert_with(|| {
+            s.corners
+                .iter()
+                .zip(&self.dampers)
+                .map(|(c, d)| {
+                    let (x, t) = (c.damper_position_m, temp(c));
+                    (x, t, force(d.as_ref(), x, t))
+                })
+                .collect()
+        });
+        for ((f, (c, d)), r) in self
+            .fade
+            .iter_mut()
+            .zip(s.corners.iter().zip(&self.dampers))
+            .zip(refs.iter())
+        {
+            // At the reference position: the oil's effect alone, not the grooves'.
+            let now = force(d.as_ref(), r.0, temp(c));
+            *f = if r.2 > 0.0 { now / r.2 } else { f64::NAN };
         }
     }
 
@@ -580,6 +1301,7 @@ impl RunTrace {
             h.join()
                 .map_err(|_| anyhow::anyhow!("the recording thread panicked"))??;
         }
+        self.send_events()?;
         let e = format!("metrics/{}", self.key);
         for rec in &self.recorder.streams {
             rec.log_static(
@@ -600,7 +1322,7 @@ impl RunTrace {
     /// strip ±[`ROAD_HALF_WIDTH_M`] wide,
     /// sampled from the road itself (roughness and obstacles included), coloured by height.
     fn log_road(&self, road: &dyn Road) -> anyhow::Result<()> {
-        if self.path.len() < 2 {
+        if self.path.len() < 2 || self.road_copies_y_m.is_empty() {
             return Ok(());
         }
         // Stations at least 0.3 m apart (short obstacles stay visible), at most ~2500.
@@ -697,6 +1419,13 @@ impl RunTrace {
                     .with_triangle_indices(tris.clone())
                     .with_vertex_colors(colors.clone()),
             )?;
+            if self.road_copies_y_m != [0.0] {
+                rec.log_static(
+                    e.as_str(),
+                    &rerun::InstancePoses3D::new()
+                        .with_translations(self.road_copies_y_m.iter().map(|&y| [0.0, y, 0.0])),
+                )?;
+            }
         }
         Ok(())
     }
@@ -766,10 +1495,17 @@ impl Observer for RunTrace {
             .iter()
             .map(|c| c.as_str().to_string())
             .collect();
-        let scalar_paths: Vec<(String, usize)> = GROUPS
+        let kind = RunKind::of(&world.dampers());
+        let groups = groups_for(kind);
+        let scalar_paths: Vec<(String, usize)> = groups
             .iter()
             .map(|g| (g.path.to_string(), g.series(corners.len())))
             .collect();
+        self.slow_every = ((1.0 / (SLOW_RATE_HZ * info.dt_s)).round() as usize).max(1);
+        self.dampers = world.dampers();
+        self.chassis_link = world.config.chassis_link.clone();
+        self.damper_mounts = damper_mounts(world);
+        self.fade = vec![1.0; corners.len()];
         let link_bodies = owners
             .iter()
             .map(|l| {
@@ -784,6 +1520,7 @@ impl Observer for RunTrace {
             links: owners,
             link_bodies,
             corners: corners.clone(),
+            groups: groups.clone(),
             scalar_paths,
         };
         let [r, g, b] = self.color;
@@ -851,13 +1588,20 @@ impl Observer for RunTrace {
                     }])
                     .with_radii([0.03]),
             )?;
+            // The dampers: a thick line between the mounts, its colour the bypass's state
+            // (see [`bypass_color`]), logged with the poses.
+            rec.log_static(
+                format!("{}vehicle/dampers", layout.scene).as_str(),
+                &rerun::LineStrips3D::update_fields().with_radii([0.03f32]),
+            )?;
             // Per plot entity: legend names, the run's colour, and which CSV column each
             // series is (tests/rerun/check_rrd.py checks every series against the CSV).
-            for g in GROUPS {
+            for g in &groups {
                 let mut cols = Vec::new();
                 let mut scales = Vec::new();
                 let mut names = Vec::new();
-                for &(csv, scale, signal, _) in g.signals {
+                for sig in g.signals {
+                    let (csv, scale, signal) = (sig.csv, sig.scale, sig.name);
                     let targets: Vec<Option<&String>> = if g.per_corner {
                         corners.iter().map(Some).collect()
                     } else {
@@ -944,61 +1688,52 @@ impl Observer for RunTrace {
             self.path
                 .push([s.position_m[0], s.position_m[1], s.attitude_rad[2]]);
         }
-        if !step.is_multiple_of(self.every) {
+        self.detect_events(s);
+        let slow = step.is_multiple_of(self.slow_every);
+        let plot = step.is_multiple_of(self.every);
+        if !slow && !plot {
             return Ok(());
         }
+        if slow {
+            self.update_fade(s);
+        }
         let layout = self.layout.as_ref().expect("initialised");
-        self.recorded_s = Some((self.recorded_s.map_or(s.time_s, |r| r.0), s.time_s));
         let b = &mut self.block;
-        b.times.push(s.time_s);
-        // In the order of GROUPS and of each group's signals (signal-major).
-        let v = &mut b.scalars;
-        let cs = &s.corners;
-        let d = &mut v[0];
-        d.extend(cs.iter().map(|c| c.damper_position_m * 1e3));
-        d.extend(cs.iter().map(|c| c.damper_velocity_m_s));
-        d.extend(cs.iter().map(|c| c.damper.force_n));
-        d.extend(cs.iter().map(|c| c.damper.bypass_open_fraction));
-        d.extend(
-            cs.iter()
-                .map(|c| c.damper.rebound_chamber_pressure_pa * 1e-6),
-        );
-        d.extend(
-            cs.iter()
-                .map(|c| c.damper.compression_chamber_pressure_pa * 1e-6),
-        );
-        d.extend(cs.iter().map(|c| {
-            c.damper_thermal
-                .map_or(c.damper.oil_temperature_c, |t| t.temperature_c)
-        }));
-        let t = &mut v[1];
-        t.extend(cs.iter().map(|c| c.tire.fz_n));
-        t.extend(cs.iter().map(|c| c.tire.fx_n));
-        t.extend(cs.iter().map(|c| c.tire.fy_n));
-        t.extend(cs.iter().map(|c| c.tire.kappa));
-        t.extend(cs.iter().map(|c| c.tire.alpha_rad.to_degrees()));
-        let ch = &mut v[2];
-        ch.extend_from_slice(&s.accel_body_m_s2);
-        ch.push(s.seat_accel_body_m_s2[2]);
-        ch.extend(
-            [s.attitude_rad[0], s.attitude_rad[1], s.steering_wheel_rad].map(f64::to_degrees),
-        );
-        ch.push(s.rates_body_rad_s[2].to_degrees());
-        ch.push(s.velocity_body_m_s[0]);
-        debug_assert!(
-            GROUPS
-                .iter()
-                .zip(&b.scalars)
-                .all(|(g, v)| v.len() % g.series(cs.len()) == 0),
-            "every group's row is complete"
-        );
-        for (r, v) in self.ranges.iter_mut().zip(&b.scalars) {
+        if slow {
+            b.slow_times.push(s.time_s);
+        }
+        if plot {
+            self.recorded_s = Some((self.recorded_s.map_or(s.time_s, |r| r.0), s.time_s));
+            b.times.push(s.time_s);
+        }
+        // In the order of the layout's groups and of each group's signals (signal-major).
+        for ((g, v), r) in layout
+            .groups
+            .iter()
+            .zip(&mut b.scalars)
+            .zip(&mut self.ranges)
+        {
+            let due = match g.rate {
+                Rate::Full => plot,
+                Rate::Slow => slow,
+            };
+            if !due {
+                continue;
+            }
+            g.push_row(s, &self.fade, v);
+            debug_assert!(
+                v.len() % r.len().max(1) == 0,
+                "every group's row is complete"
+            );
             let last = &v[v.len() - r.len()..];
             for (r, &x) in r.iter_mut().zip(last) {
                 if x.is_finite() {
                     *r = (r.0.min(x), r.1.max(x));
                 }
             }
+        }
+        if !plot {
+            return Ok(());
         }
         if step.is_multiple_of(self.scene_every) {
             b.scene_times.push(s.time_s);
@@ -1025,6 +1760,26 @@ impl Observer for RunTrace {
                         (c.tire.fz_n / ARROW_N_PER_M) as f32,
                     ],
                 ));
+            }
+            if let Some(chassis) = world.link_pose(&self.chassis_link) {
+                for (c, m) in s.corners.iter().zip(&self.damper_mounts) {
+                    let w = |p: [f64; 3]| {
+                        let q = chassis * rapier3d_f64::glamx::DVec3::from(p);
+                        [q.x as f32, q.y as f32, q.z as f32]
+                    };
+                    let top = w(m.0);
+                    // The lower mount moves with the wheel (its travel times the damper's
+                    // motion ratio, along the chassis' vertical); a slider corner's is
+                    // the wheel centre.
+                    let lower = if m.2 > 0.0 {
+                        let l = m.1;
+                        w([l[0], l[1], l[2] + c.suspension_travel_m * m.2])
+                    } else {
+                        c.wheel_center_m.map(|x| x as f32)
+                    };
+                    b.dampers
+                        .push(([top, lower], bypass_color(c.damper.bypass_open_fraction)));
+                }
             }
         }
         self.rows += 1;
@@ -1055,6 +1810,51 @@ impl Observer for RunTrace {
         }
         Ok(())
     }
+}
+
+/// The colour of a damper drawn with bypass open fraction `f`: green when open (in the
+/// grooves, soft) through yellow to red when shut (beyond them, hard); grey for a damper
+/// without a bypass (NaN).
+pub fn bypass_color(f: f64) -> rerun::Color {
+    if !f.is_finite() {
+        return rerun::Color::from_rgb(170, 170, 170);
+    }
+    let f = f.clamp(0.0, 1.0);
+    let (r, g) = if f < 0.5 {
+        (220.0, 60.0 + 2.0 * f * 150.0)
+    } else {
+        (220.0 - (f - 0.5) * 2.0 * 180.0, 210.0)
+    };
+    rerun::Color::from_rgb(r as u8, g as u8, 40)
+}
+
+/// Each corner's damper mounts in the chassis link's frame: the top mount and the lower
+/// mount at design, and the damper's travel per unit wheel travel (0 for a corner without
+/// hardpoints, whose damper is drawn from 0.3 m above the wheel centre down to it).
+fn damper_mounts(world: &VehicleWorld) -> Vec<([f64; 3], [f64; 3], f64)> {
+    let chassis = world.link_pose(&world.config.chassis_link);
+    let centers = world.wheel_centers();
+    world
+        .config
+        .corners
+        .iter()
+        .enumerate()
+        .map(|(i, c)| match &c.linkage {
+            Some(l) => {
+                let (t, b) = (l.damper.chassis, l.damper.lower);
+                ([t.x, t.y, t.z], [b.x, b.y, b.z], c.motion_ratio.abs())
+            }
+            None => {
+                let wc = centers.get(i).copied().unwrap_or_default();
+                let local = chassis.map_or(wc, |p| p.inverse() * wc);
+                (
+                    [local.x, local.y, local.z + 0.3],
+                    [local.x, local.y, local.z],
+                    0.0,
+                )
+            }
+        })
+        .collect()
 }
 
 /// Scale of the tyre force arrows: newtons per metre of arrow (a 4 kN wheel load is 0.8 m).
@@ -1261,6 +2061,7 @@ impl LayoutSpec {
             chassis_link: setups
                 .first()
                 .map_or_else(|| "chassis".into(), |s| s.vehicle.chassis_link.clone()),
+            kinds: setups.iter().map(|s| RunKind::of(&s.dampers)).collect(),
             ranges: SeriesRanges::new(),
         }
     }

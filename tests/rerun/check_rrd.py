@@ -148,7 +148,7 @@ for p, e in series_views:
         assert len(visible) == 1, f"view {title!r} shows {len(visible)} series of {target}"
         column = meta[target][0][visible[0]]
         first = title.split()[0]
-        if first in corners:
+        if first in corners and column:  # (the damping fade has no CSV column)
             assert column.startswith(first + "_"), f"view {title!r} shows {column}"
 for panel in ["/blueprint_panel", "/selection_panel", "/time_panel"]:
     assert bp.get(panel, {}).get("state"), f"{panel} state not set"
@@ -190,20 +190,29 @@ def series(entity):
 
 
 checked = 0
+derived = 0
 for entity, (csv_columns, scales) in sorted(meta.items()):
     assert len(scales) == len(csv_columns), f"{entity}: {len(scales)} scales for {len(csv_columns)} columns"
     t_rrd, v_rrd = series(entity)
     assert v_rrd.ndim == 2 and v_rrd.shape[1] == len(csv_columns), f"{entity}: shape {v_rrd.shape}"
-    idx = np.clip(np.searchsorted(t_rrd, t_csv - 1e-9), 0, len(t_rrd) - 1)
-    mask = np.abs(t_rrd[idx] - t_csv) < 1e-6
-    assert mask.sum() > 0.9 * len(t_csv), f"{entity}: only {mask.sum()} of {len(t_csv)} CSV times found"
+    # Rows at the times both hold: the CSV's rate, or a slow group's (oil temperature,
+    # heat, fade at 10 Hz), whichever is lower; at least 90 % of the sparser side found.
+    idx = np.clip(np.searchsorted(t_csv, t_rrd - 1e-9), 0, len(t_csv) - 1)
+    mask = np.abs(t_csv[idx] - t_rrd) < 1e-6
+    fewer = min(len(t_csv), len(t_rrd))
+    assert mask.sum() > 0.9 * fewer, f"{entity}: only {mask.sum()} of {fewer} times found in both"
     for i, column in enumerate(csv_columns):
-        v_csv = np.array([float(r[column]) for r in rows]) * scales[i]
-        err = np.abs(v_rrd[idx, i][mask] - v_csv[mask])
+        if not column:
+            derived += 1  # computed for the recording only (the damping fade): no CSV column
+            finite = np.isfinite(v_rrd[:, i])
+            assert finite.any(), f"{entity}[{i}]: no finite value"
+            continue
+        v_csv = np.array([float(r[column]) for r in rows])[idx][mask] * scales[i]
+        err = np.abs(v_rrd[mask, i] - v_csv)
         # The CSV prints shortest round-trip f64; the recording holds f64 (a unit scale
         # such as 1e3 rounds once).
-        tol = 1e-12 * np.abs(v_csv[mask]) + 1e-12 * np.max(np.abs(v_csv)) + 1e-15
+        tol = 1e-12 * np.abs(v_csv) + 1e-12 * np.max(np.abs(v_csv)) + 1e-15
         assert np.all(err <= tol), f"{entity}[{i}] vs {column}: max difference {err.max():.3g}"
         checked += 1
-print(f"{checked} series in {len(meta)} entities equal {csv_path}")
+print(f"{checked} series in {len(meta)} entities equal {csv_path} ({derived} derived series without a CSV column)")
 print("rrd verify passed; name, properties and blueprint as expected; every series read back equals the CSV")
