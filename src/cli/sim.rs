@@ -100,7 +100,14 @@ fn vehicle_path(p: &std::path::Path) -> PathBuf {
 }
 
 /// What `run` writes into its output directory (removed first, see [`OutputDir::prepare`]).
-pub const RUN_OUTPUTS: [&str; 2] = ["metrics.json", "timeseries.csv"];
+pub const RUN_OUTPUTS: [&str; 4] = [
+    "metrics.json",
+    "timeseries.csv",
+    "oil_temperature.png",
+    "damping_fade.png",
+];
+/// Per-corner plots of `run`, by prefix.
+pub const RUN_OUTPUT_PREFIXES: [&str; 1] = ["damper_fv_"];
 
 pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     let mut scenario = Scenario::load(&a.scenario, &a.set)?;
@@ -112,7 +119,7 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     let record_every = a
         .telemetry
         .every(setup.scenario.dt_s, setup.scenario.duration_s)?;
-    let out = OutputDir::prepare(&a.out, &RUN_OUTPUTS, &[])?;
+    let out = OutputDir::prepare(&a.out, &RUN_OUTPUTS, &RUN_OUTPUT_PREFIXES)?;
     let mut csv = CsvObserver::new(
         &out.join("timeseries.csv"),
         setup.scenario.csv_rate_hz,
@@ -183,6 +190,7 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     if let Some(r) = &recorder {
         r.flush()?;
     }
+    run_plots(&setup, &r, &out)?;
     crate::output::write_json(&out.join("metrics.json"), &metrics)?;
     if let crate::sim::RunEnd::Rollover {
         time_s, roll_deg, ..
@@ -203,6 +211,142 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
         simulated / r.wall_time_s,
         out.dir().display()
     );
+    Ok(())
+}
+
+/// The PNGs a run's scenario calls for: every run, each corner's damper force against
+/// velocity coloured by the bypass's state (`damper_fv_<corner>.png`); a thermal run, the
+/// oil temperature and the damping fade against time.
+fn run_plots(setup: &RunSetup, r: &crate::sim::RunResult, out: &OutputDir) -> anyhow::Result<()> {
+    use crate::plot::{Band, Series};
+    let samples = r.record.samples();
+    if samples.is_empty() {
+        return Ok(());
+    }
+    let ids: Vec<String> = r
+        .info
+        .corners
+        .iter()
+        .map(|c| c.as_str().to_string())
+        .collect();
+    let title = format!("{} — {}", setup.scenario.name, setup.damper_name);
+    // F–V: at most ~20,000 points per corner.
+    let every = (samples.len() / 20_000).max(1);
+    for (k, id) in ids.iter().enumerate() {
+        let mut open = Vec::new();
+        let mut part = Vec::new();
+        let mut shut = Vec::new();
+        let mut plain = Vec::new();
+        for s in samples.iter().step_by(every) {
+            let c = &s.corners[k];
+            let p = (c.damper_velocity_m_s, c.damper.force_n);
+            let f = c.damper.bypass_open_fraction;
+            match f {
+                f if !f.is_finite() => plain.push(p),
+                f if f >= 0.75 => open.push(p),
+                f if f > 0.25 => part.push(p),
+                _ => shut.push(p),
+            }
+        }
+        let mut clouds = Vec::new();
+        for (label, pts, rgb) in [
+            ("bypass open (in the grooves, soft)", open, [40u8, 170, 60]),
+            ("bypass partly open", part, [220, 170, 0]),
+            (
+                "bypass shut (beyond the grooves, hard)",
+                shut,
+                [214, 39, 40],
+            ),
+            ("damper without a bypass", plain, [90, 90, 90]),
+        ] {
+            if !pts.is_empty() {
+                clouds.push(Series::fixed(label, pts, rgb));
+            }
+        }
+        crate::plot::scatter_plot(
+            &out.join(format!("damper_fv_{id}.png")),
+            &format!("{title}: {id} damper force against velocity, the run's every sample"),
+            "damper velocity [m/s] (extension +)",
+            "damper force [N] (tension +)",
+            &clouds,
+            &[],
+        )?;
+    }
+    let thermal = samples
+        .iter()
+        .any(|s| s.corners.iter().any(|c| c.damper_thermal.is_some()));
+    if !thermal {
+        return Ok(());
+    }
+    let temp = |c: &crate::vehicle::CornerOutput| {
+        c.damper_thermal
+            .map_or(c.damper.oil_temperature_c, |t| t.temperature_c)
+    };
+    let every = (samples.len() / 4000).max(1);
+    let minutes = |s: &crate::sim::Sample| s.time_s / 60.0;
+    let oil: Vec<Series> = ids
+        .iter()
+        .enumerate()
+        .map(|(k, id)| {
+            Series::new(
+                id.clone(),
+                samples
+                    .iter()
+                    .step_by(every)
+                    .map(|s| (minutes(s), temp(&s.corners[k])))
+                    .collect(),
+            )
+        })
+        .collect();
+    let seals = [Band::y(
+        crate::sim::MAX_OIL_TEMP_C - 10.0,
+        crate::sim::MAX_OIL_TEMP_C,
+        format!(
+            "within 10 °C of the seals' {} °C (the run stops there)",
+            crate::sim::MAX_OIL_TEMP_C
+        ),
+    )];
+    crate::plot::line_plot(
+        &out.join("oil_temperature.png"),
+        &format!("{title}: damper oil temperature"),
+        "time [min]",
+        "oil temperature [°C]",
+        &oil,
+        &seals,
+    )?;
+    // Fade: the damper's force at the telemetry's reference velocity, at the piston's
+    // first recorded position, at the oil's temperature of the moment, over the same at
+    // the first recorded temperature.
+    let v = crate::telemetry::FADE_VELOCITY_M_S;
+    let fade: Vec<Series> = ids
+        .iter()
+        .enumerate()
+        .map(|(k, id)| {
+            let d = &setup.dampers[k];
+            let c0 = &samples[0].corners[k];
+            let x0 = c0.damper_position_m;
+            let f0 = crate::telemetry::fade_force_n(d.as_ref(), x0, temp(c0));
+            Series::new(
+                id.clone(),
+                samples
+                    .iter()
+                    .step_by(every.max(samples.len() / 600))
+                    .map(|s| {
+                        let f = crate::telemetry::fade_force_n(d.as_ref(), x0, temp(&s.corners[k]));
+                        (minutes(s), if f0 > 0.0 { f / f0 } else { f64::NAN })
+                    })
+                    .collect(),
+            )
+        })
+        .collect();
+    crate::plot::line_plot(
+        &out.join("damping_fade.png"),
+        &format!("{title}: damping fade (damping force at {v} m/s extension over the cold oil's)"),
+        "time [min]",
+        "damping force / the cold oil's [-] (gas force excluded)",
+        &fade,
+        &[],
+    )?;
     Ok(())
 }
 

@@ -19,7 +19,7 @@ use rapier3d_f64::prelude::*;
 
 pub use record::SampleRecord;
 pub use report::MetricsAccumulator;
-pub use scenario::{Scenario, ScenarioError, SteeringSpec, apply_override};
+pub use scenario::{MAX_OIL_TEMP_C, Scenario, ScenarioError, SteeringSpec, apply_override};
 
 use crate::damper::{BypassMode, Damper, DamperSpec, TableGrid, TabulatedVsa, load_damper};
 use crate::driver::{
@@ -751,14 +751,19 @@ pub fn run(
     for o in observers.iter_mut() {
         o.observe_init(&info, &r.world, &setup.road)?;
     }
+    // In simulated time (tenths of a second), with the oil temperature on a thermal run.
+    let thermal = setup.dampers.iter().any(|d| d.thermal().is_some());
+    let label = format!("{} / {}", setup.scenario.name, setup.damper_name);
     let bar = if progress && n >= 2000 {
-        let b = indicatif::ProgressBar::new(n as u64);
+        let b = indicatif::ProgressBar::new((setup.scenario.duration_s * 10.0).round() as u64);
         b.set_style(
-            indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} steps ({eta})")
-                .expect("template")
-                .progress_chars("=> "),
+            indicatif::ProgressStyle::with_template(
+                "{msg} [{bar:40}] {prefix} of simulated time ({eta} left)",
+            )
+            .expect("template")
+            .progress_chars("=> "),
         );
-        b.set_message(format!("{} / {}", setup.scenario.name, setup.damper_name));
+        b.set_message(label.clone());
         Some(b)
     } else {
         None
@@ -792,7 +797,21 @@ pub fn run(
         if let Some(b) = &bar
             && i.is_multiple_of(500)
         {
-            b.set_position(i as u64);
+            b.set_position((s.time_s * 10.0).max(0.0) as u64);
+            b.set_prefix(format!(
+                "{:.1} s / {:.1} s",
+                s.time_s, setup.scenario.duration_s
+            ));
+            if thermal {
+                let hottest = s
+                    .corners
+                    .iter()
+                    .filter_map(|c| c.damper_thermal.map(|t| t.temperature_c))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if hottest.is_finite() {
+                    b.set_message(format!("{label} · oil {hottest:.1} °C (hottest damper)"));
+                }
+            }
         }
         if let Some(tip) = tipping
             && s.attitude_rad[0].abs() > tip

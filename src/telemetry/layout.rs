@@ -75,6 +75,9 @@ fn axis_range(
 /// Runs longer than this open with a trailing window of [`WINDOW_S`] instead of the whole
 /// run, s.
 pub const LONG_RUN_S: f64 = 20.0;
+/// Runs of at least this long are about the oil's warming: the overview shows its
+/// temperature over the whole run in place of the roll angle, s.
+pub const THERMAL_RUN_S: f64 = 120.0;
 /// The visible time window of a long run, s.
 pub const WINDOW_S: f64 = 10.0;
 
@@ -229,7 +232,16 @@ pub fn layout(spec: &LayoutSpec) -> Node {
                     "seat_az_m_s2",
                     0,
                 ),
-                plot(spec, "roll angle [deg]".into(), "roll_deg", 0),
+                if spec.duration_s >= THERMAL_RUN_S {
+                    plot(
+                        spec,
+                        format!("{} oil temperature, whole run [°C]", corner(first)),
+                        "oil_temp_c",
+                        first,
+                    )
+                } else {
+                    plot(spec, "roll angle [deg]".into(), "roll_deg", 0)
+                },
                 piston(spec, first),
                 plot(
                     spec,

@@ -733,10 +733,21 @@ pub(crate) fn group_of(name: &str) -> &'static Group {
 /// Rate of the slow signals (oil temperature, heat, damping fade, forward speed), Hz.
 pub const SLOW_RATE_HZ: f64 = 10.0;
 
-/// Damper velocity of the damping fade, m/s (extension): the fade is the damper's force
-/// at this velocity, at the piston position and oil temperature of the moment, over the
-/// same at the run's first recorded position and temperature (1: none).
+/// Damper velocity of the damping fade, m/s (extension): the fade is the damper's force at
+/// this velocity less its force at rest (the gas spring's), at the piston position of the
+/// run's first recorded row and the oil temperature of the moment, over the same at the
+/// first recorded temperature (1: none; [`fade_force_n`]).
 pub const FADE_VELOCITY_M_S: f64 = 0.3;
+
+/// The damping force of the fade: the force at [`FADE_VELOCITY_M_S`] less the force at
+/// rest (the gas spring's, at the same temperature), at piston position `x_m` and oil
+/// temperature `temp_c`, N.
+pub fn fade_force_n(d: &dyn crate::damper::Damper, x_m: f64, temp_c: f64) -> f64 {
+    (d.evaluate_at_temperature(x_m, FADE_VELOCITY_M_S, temp_c)
+        .force_n
+        - d.evaluate_at_temperature(x_m, 0.0, temp_c).force_n)
+        .abs()
+}
 
 /// Default most rows of a run's recording: a longer run is recorded every n-th step,
 /// the n that keeps it within this (about 30–40 MB a run; `--rrd-rate-hz` overrides).
@@ -1254,11 +1265,7 @@ impl RunTrace {
             c.damper_thermal
                 .map_or(c.damper.oil_temperature_c, |t| t.temperature_c)
         };
-        let force = |d: &dyn crate::damper::Damper, x: f64, t: f64| {
-            d.evaluate_at_temperature(x, FADE_VELOCITY_M_S, t)
-                .force_n
-                .abs()
-        };
+        let force = |d: &dyn crate::damper::Damper, x: f64, t: f64| fade_force_n(d, x, t);
         let refs = self.fade_ref.get_or_insert_with(|| {
             s.corners
                 .iter()
