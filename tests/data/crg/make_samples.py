@@ -9,7 +9,8 @@
 * tests/data/crg/binary_kdbi.crg: the same grid as big-endian float64 (KDBI) with
   REFERENCE_LINE_END_U and REFERENCE_LINE_START_Z.
 * roads/crg_example.crg: a synthetic 200 m x 4 m ASCII (LRFI) road with a gentle curve,
-  a few cm of roughness and a transverse ramp (a 4 cm speed table).
+  a few cm of roughness and a transverse ramp (a 4 cm speed table); its $ROAD_CRG_MODS
+  block puts the start of its reference line at the origin.
 
 The expected heights of the binary samples are worked out in tests/road_crg.rs.
 """
@@ -126,10 +127,22 @@ def write_example():
         "REFERENCE_LINE_START_X   = 0.0",
         "REFERENCE_LINE_START_Y   = 0.0",
         "REFERENCE_LINE_START_PHI = 0.0",
+        "REFERENCE_LINE_END_PHI   = 0.3     ! the C library extends the line with 0 if absent",
         "REFERENCE_LINE_START_Z   = 0.0",
         "LONG_SECTION_V_RIGHT     = -2.0",
         "LONG_SECTION_V_LEFT      = 2.0",
         "LONG_SECTION_V_INCREMENT = 0.5",
+        "$",
+        "$ROAD_CRG_MODS",
+        "* Place the start of the reference line (not of the right edge, the library's",
+        "* default) at x = y = z = 0, heading +x.",
+        "REFPOINT_U_FRACTION      = 0.0",
+        "REFPOINT_V               = 0.0",
+        "REFPOINT_X               = 0.0",
+        "REFPOINT_Y               = 0.0",
+        "REFPOINT_Z               = 0.0",
+        "REFPOINT_PHI             = 0.0",
+        "GRID_NAN_MODE            = 2",
         "$",
         "$KD_Definition",
         "#:LRFI",
