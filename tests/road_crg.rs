@@ -1,11 +1,12 @@
-//! OpenCRG reader: hand-made samples in tests/data/crg with hand-computed heights,
-//! malformed variants, the CLI end to end, and (ignored, by hand) the C library's
-//! outputs on the ASAM sample files.
+//! OpenCRG reader: the C library's outputs with its modifiers applied on the ASAM samples
+//! (committed), hand-made samples in tests/data/crg with hand-computed heights (in their
+//! own frame, `CrgModifiers::None`), malformed variants, the CLI end to end, and
+//! (ignored, by hand) the C library's outputs without modifiers.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use vsasim::road::CrgRoad;
+use vsasim::road::{CrgModifiers, CrgRoad};
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -13,8 +14,9 @@ fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
+/// A hand-made sample in its own frame (no modifiers).
 fn load(name: &str) -> CrgRoad {
-    CrgRoad::load(&data(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+    CrgRoad::load_with(&data(name), CrgModifiers::None).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 #[track_caller]
@@ -47,6 +49,154 @@ fn fields(line: &str) -> HashMap<&str, f64> {
         .collect()
 }
 
+/// Largest difference to the C library with its modifiers applied (m, rad).
+const MODS_TOL: f64 = 1e-9;
+
+/// The C library with modifiers applied as its applications apply them (crgCheck, then
+/// crgDataSetModifiersApply with the library's default list or the file's
+/// `$ROAD_CRG_MODS`): every ASAM text sample (tests/data/crg/crg-txt) and our modifier
+/// samples (tests/data/crg/crg-mods, each an ASAM sample under a `$ROAD_CRG_MODS` block),
+/// and the shipped roads/crg_example.crg, against
+/// tests/data/crg/c_reference/<name>.mods.txt written by build_mods.sh. Heights
+/// (uv2z, xy2z), the road's x/y (uv2xy), u/v back (xy2uv) and the reference line's
+/// heading (uv2pk) agree to MODS_TOL; where C gives NaN (NaNs the modifiers keep) this
+/// reader fills, so those points are counted, not compared. A file C refuses is refused.
+/// To re-bless: rerun tests/data/crg/c_reference/build_mods.sh (see README.txt there).
+#[test]
+fn matches_the_c_library_with_modifiers_applied() {
+    let refs = data("c_reference");
+    let mut names: Vec<String> = std::fs::read_dir(&refs)
+        .unwrap()
+        .filter_map(|e| {
+            e.ok()?
+                .file_name()
+                .to_str()?
+                .strip_suffix(".mods.txt")
+                .map(String::from)
+        })
+        .collect();
+    names.sort();
+    assert!(names.len() >= 28, "{names:?}");
+    println!(
+        "{:<32} {:>9} {:>9} {:>9} {:>9} {:>9} {:>6}",
+        "sample", "uv2z", "uv2xy", "uv2pk", "xy2uv", "xy2z", "NaN"
+    );
+    let mut failures = Vec::new();
+    for name in &names {
+        let crg = match name.as_str() {
+            "crg_example" => Path::new(env!("CARGO_MANIFEST_DIR")).join("roads/crg_example.crg"),
+            n if n.starts_with("mods_") => data("crg-mods").join(format!("{n}.crg")),
+            n => data("crg-txt").join(format!("{n}.crg")),
+        };
+        failures.extend(compare_with_modifiers(&refs, name, &crg));
+    }
+    assert!(
+        failures.is_empty(),
+        "differences above {MODS_TOL:e} (or a different verdict) against the C library \
+         with modifiers: {failures:#?}"
+    );
+}
+
+/// Compare `crg` (loaded with the library's modifiers) with `<refs>/<name>.mods.txt`;
+/// prints a table row, returns the failure if any.
+fn compare_with_modifiers(refs: &Path, name: &str, crg: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(refs.join(format!("{name}.mods.txt"))).unwrap();
+    let c_failed = text.contains("LOAD FAILED") || text.contains("CHECK FAILED");
+    let road = match CrgRoad::load(crg) {
+        Ok(r) => r,
+        Err(e) => {
+            println!("{name:<32} refused: {e}");
+            return (!c_failed).then(|| format!("{name}: refused where the C library loads it"));
+        }
+    };
+    if c_failed {
+        return Some(format!("{name}: loaded where the C library refuses it"));
+    }
+    let mut err = [0.0f64; 5];
+    let mut nan = 0;
+    let mut upd = |i: usize, got: f64, want: f64| {
+        if want.is_nan() {
+            nan += 1;
+        } else {
+            let d = (got - want).abs();
+            if d.is_nan() || d > err[i] {
+                err[i] = d; // a NaN from this reader sticks
+            }
+        }
+    };
+    for line in text.lines().filter(|l| l.starts_with("  u=")) {
+        let f = fields(line);
+        let (u, v) = (f["u"], f["v"]);
+        let (x, y) = road.uv_to_xy(u, v);
+        upd(1, x, f["x"]);
+        upd(1, y, f["y"]);
+        if f.contains_key("u2") {
+            let (cx, cy) = (f["x"], f["y"]);
+            let (u2, v2) = road.xy_to_uv(cx, cy);
+            upd(3, u2, f["u2"]);
+            upd(3, v2, f["v2"]);
+            upd(4, road.height_m(cx, cy), f["z"]);
+        } else {
+            upd(0, road.height_uv(u, v), f["z"]);
+            upd(2, road.heading_uv(u), f["phi"]);
+        }
+    }
+    println!(
+        "{name:<32} {:>9.1e} {:>9.1e} {:>9.1e} {:>9.1e} {:>9.1e} {nan:>6}",
+        err[0], err[1], err[2], err[3], err[4]
+    );
+    err.iter()
+        .any(|&e| e.is_nan() || e > MODS_TOL)
+        .then(|| format!("{name}: largest differences {err:?}"))
+}
+
+/// ASAM's handmade_straight.crg lies 1.5 m to the side in its own frame: the library's
+/// default modifiers put the start of its right edge (v = -1.5) at the origin.
+#[test]
+fn default_placement_puts_the_right_edge_start_at_the_origin() {
+    let path = data("crg-txt/handmade_straight.crg");
+    let placed = CrgRoad::load(&path).unwrap();
+    let raw = CrgRoad::load_with(&path, CrgModifiers::None).unwrap();
+    let (x, y) = placed.uv_to_xy(0.0, -1.5);
+    close(x, 0.0, 1e-12);
+    close(y, 0.0, 1e-12);
+    close(placed.height_uv(0.0, -1.5), 0.0, 1e-12);
+    let (x, y) = raw.uv_to_xy(0.0, -1.5);
+    close(x, 0.0, 1e-12);
+    close(y, -1.5, 1e-12);
+    // The same point of the road, 1.5 m apart.
+    close(
+        placed.height_m(5.0, 1.5),
+        raw.height_m(5.0, 0.0) - raw.height_uv(0.0, -1.5),
+        1e-6,
+    );
+    assert!(placed.modifiers().contains(&("REFPOINT_V_FRACTION", 0.0)));
+    assert!(raw.modifiers().is_empty());
+    // The road file's key: "library" (default) or "none"; anything else is refused.
+    use vsasim::road::Road;
+    let dir = tempfile::tempdir().unwrap();
+    let crg = path.display();
+    let surface = |extra: &str| format!("[surface]\nkind = \"crg\"\nfile = \"{crg}\"\n{extra}\n");
+    let dz = placed.height_uv(0.0, 0.0) - raw.height_uv(0.0, 0.0);
+    for (extra, y, dz) in [
+        ("", 1.5, dz),
+        ("modifiers = \"library\"", 1.5, dz),
+        ("modifiers = \"none\"", 0.0, 0.0),
+    ] {
+        let toml = dir.path().join("r.toml");
+        std::fs::write(&toml, surface(extra)).unwrap();
+        let road = vsasim::road::load_road(&toml).unwrap();
+        close(road.height_m(5.0, y), raw.height_m(5.0, 0.0) + dz, 1e-9);
+    }
+    let toml = dir.path().join("bad.toml");
+    std::fs::write(&toml, surface("modifiers = \"sideways\"")).unwrap();
+    let e = vsasim::road::load_road(&toml).unwrap_err().to_string();
+    assert!(
+        e.contains("bad.toml") && e.contains("sideways") && e.contains("none"),
+        "{e}"
+    );
+}
+
 #[test]
 #[ignore = "needs /tmp/opencrg_samples: the ASAM samples and C outputs, see tests/data/crg/c_reference/README.txt"]
 fn matches_the_reference_c_library_on_asam_samples() {
@@ -74,7 +224,7 @@ fn matches_the_reference_c_library_on_asam_samples() {
     for name in names {
         let text = std::fs::read_to_string(refs.join(format!("{name}.mods0.txt"))).unwrap();
         let crg = dir.join(format!("{name}.crg"));
-        let road = match CrgRoad::load(&crg) {
+        let road = match CrgRoad::load_with(&crg, CrgModifiers::None) {
             Ok(r) => r,
             Err(e) => {
                 let c_failed = text.contains("LOAD FAILED");
@@ -119,9 +269,20 @@ fn matches_the_reference_c_library_on_asam_samples() {
             failures.push(name);
         }
     }
+    // With modifiers: the binary samples' outputs of build_mods.sh (the text samples are
+    // compared in CI by matches_the_c_library_with_modifiers_applied).
+    for name in ["belgian_block_demo"] {
+        if refs.join(format!("{name}.mods.txt")).is_file() {
+            failures.extend(compare_with_modifiers(
+                &refs,
+                name,
+                &dir.join(format!("{name}.crg")),
+            ));
+        }
+    }
     assert!(
         failures.is_empty(),
-        "differences above 1e-6 in {failures:?}"
+        "differences above 1e-6 (1e-9 with modifiers) in {failures:?}"
     );
 }
 
@@ -282,7 +443,8 @@ fn text(name: &str) -> String {
 }
 
 fn parse(name: &str, s: &str) -> Result<CrgRoad, String> {
-    CrgRoad::parse(s.as_bytes(), Path::new(name)).map_err(|e| e.to_string())
+    CrgRoad::parse_with(s.as_bytes(), Path::new(name), CrgModifiers::None)
+        .map_err(|e| e.to_string())
 }
 
 fn with_block(base: &str, block: &str) -> String {
@@ -326,7 +488,7 @@ fn file_references_load_the_named_file_under_the_including_blocks() {
     )
     .unwrap();
     std::fs::write(dir.join("b.crg"), "$ROAD_CRG_FILE\n a.crg\n$\n").unwrap();
-    let r = CrgRoad::load(&dir.join("b.crg")).unwrap();
+    let r = CrgRoad::load_with(&dir.join("b.crg"), CrgModifiers::None).unwrap();
     close(r.height_m(11.0, 6.0), 1.3, 1e-7);
     std::fs::write(dir.join("c.crg"), "$ROAD_CRG_FILE\n c.crg\n$\n").unwrap();
     let e = CrgRoad::load(&dir.join("c.crg")).unwrap_err().to_string();
@@ -348,15 +510,49 @@ fn file_references_load_the_named_file_under_the_including_blocks() {
 }
 
 #[test]
-fn modifiers_are_listed_but_not_applied() {
+fn modifiers_are_applied_unless_none() {
     let base = text("straight.crg");
+    // Values as the C library reads them (atoi: "2.000000000+e00" is 2, as in ASAM's
+    // handmade_platform.crg).
     let s = with_block(
         &base,
         "$ROAD_CRG_MODS\ngrid_nan_mode = 2.000000000+e00\nREFPOINT_X = 100",
     );
     let r = parse("mods.crg", &s).unwrap();
-    assert_eq!(r.ignored_modifiers().len(), 2);
+    assert!(r.modifiers().is_empty());
     close(r.height_m(11.0, 6.0), 1.3, 1e-7); // the file's own frame
+    let r = CrgRoad::parse(s.as_bytes(), Path::new("mods.crg")).unwrap();
+    // REFPOINT_X = 100: the start of the right edge (u 0, v -1; z = START_Z + 0) goes to
+    // (100, 0, 0): x + 90, y - 4, z - 1.
+    close(r.height_m(101.0, 2.0), 0.3, 1e-7);
+    let (x, y) = r.uv_to_xy(0.0, -1.0);
+    close(x, 100.0, 1e-12);
+    close(y, 0.0, 1e-12);
+    // An offset move, scaled heights, and the errors the C library's check raises.
+    let s = with_block(
+        &base,
+        "$ROAD_CRG_MODS\nREFLINE_OFFSET_Z = 0.5\nSCALE_Z_GRID = 2 ! twice",
+    );
+    let r = CrgRoad::parse(s.as_bytes(), Path::new("mods.crg")).unwrap();
+    close(r.height_m(11.0, 6.0), 1.0 + 0.6 + 0.5, 1e-7);
+    for (block, want) in [
+        ("REFPOINT_X = 1\nREFLINE_OFFSET_X = 1", "REFLINE_OFFSET_X"),
+        ("GRID_NAN_OFFSET = 0.1", "GRID_NAN_OFFSET"),
+        ("GRID_NAN_MODE = 7", "grid_nan_mode is 0"),
+        ("SCALE_LENGTH = -1", "SCALE_LENGTH"),
+        ("REFPOINT_U = 1\nREFPOINT_U_FRACTION = 0.5", "only one"),
+        ("REFPOINT_Y = north", "not a number"),
+        ("REFPOINT_Y = 1\nREFPOINT_Y = 2", "twice"),
+    ] {
+        let s = with_block(&base, &format!("$ROAD_CRG_MODS\n{block}"));
+        let e = CrgRoad::parse(s.as_bytes(), Path::new("bad_mods.crg"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bad_mods.crg") && e.contains(want),
+            "{block}: {e}"
+        );
+    }
 }
 
 // ---------------------------------------------------------------------------------------

@@ -17,8 +17,11 @@
 //!
 //! `kind = "csv"` reads a two-track profile (`file`, relative to the road file, with
 //! columns `x_m,z_left_m,z_right_m`); `kind = "crg"` reads an OpenCRG road (`file`,
-//! relative to the road file; see [`super::CrgRoad`]): its heights are given in the CRG
-//! file's own x-y frame, no OpenCRG modifiers applied.
+//! relative to the road file; see [`super::CrgRoad`]), placed as applications of the
+//! OpenCRG C library place it (`modifiers = "library"`, the default: the library's default
+//! modifiers or the file's `$ROAD_CRG_MODS` block, so by default the start of the right
+//! edge lies at the origin, heading +x, at z = 0), or in the file's own x-y-z frame with
+//! `modifiers = "none"`.
 
 use std::path::Path;
 
@@ -89,6 +92,10 @@ enum RawSurface {
     },
     Crg {
         file: String,
+        /// `"library"` (default): placed as applications of the OpenCRG C library place
+        /// it; `"none"`: the file's own frame.
+        #[serde(default)]
+        modifiers: super::CrgModifiers,
     },
 }
 
@@ -414,9 +421,11 @@ fn surface(raw: RawSurface, path: &Path, depth: usize) -> Result<Surface, RoadEr
                 positive(path, "surface.track_width_m", track_width_m)?,
             )?)
         }
-        RawSurface::Crg { file } => {
+        RawSurface::Crg { file, modifiers } => {
             let crg = path.parent().unwrap_or(Path::new(".")).join(file);
-            Surface::Crg(std::sync::Arc::new(super::CrgRoad::load(&crg)?))
+            Surface::Crg(std::sync::Arc::new(super::CrgRoad::load_with(
+                &crg, modifiers,
+            )?))
         }
         RawSurface::Sections { sections } => {
             if depth > 4 {

@@ -5,8 +5,18 @@
 //! plane, an optional longitudinal slope (which integrates to a reference-line height)
 //! and an optional banking. This module reads such a file without the C library and
 //! evaluates `z(x, y)` the way the C library's `crgEvalxy2z` does for a data set loaded
-//! by `crgLoaderReadFile` with the default options (border modes "keep last value" in u
-//! and v) and **no modifiers applied**.
+//! by `crgLoaderReadFile` with the file's options (by default border modes "keep last
+//! value" in u and v).
+//!
+//! **Placement.** By default ([`CrgModifiers::Library`]) the road is placed as
+//! applications of the C library place it, which call `crgCheck` and
+//! `crgDataSetModifiersApply` after loading: the library's default modifiers (NaNs keep
+//! the last value; the start of the right edge, u and v fraction 0, moved to x = y = z = 0
+//! with heading 0) or, if the file has a `$ROAD_CRG_MODS` block, that block alone (see
+//! `crg_mods.rs` for every modifier and the order they apply in). So ASAM's
+//! `handmade_straight.crg`, whose reference line runs along y = 0 with the road from
+//! v = -1.5 to 1.5, lies between y = 0 and 3 m. [`CrgModifiers::None`] keeps the file's
+//! own x-y-z frame.
 //!
 //! # Evaluation
 //!
@@ -33,13 +43,15 @@
 //! index would need `&mut self`). A point outside every cell (far from the road) falls
 //! back to the C library's coarse scan (every 10th point), O(n).
 //!
-//! **NaN grid values** (`*` fields in ASCII, NaN bit patterns in binary) are replaced at
-//! load time by the nearest valid value along v in the same cross section (on a tie, the
-//! one to the right, i.e. lower v, as the C library's `grid_nan_mode = 2` prefers); a
-//! cross section without any valid value copies the nearest cross section in u that has
-//! one. So for a point next to a NaN region [`CrgRoad::height_m`] interpolates between
-//! valid values, and NaN never escapes from it. (The C library without modifiers returns
-//! NaN there.) [`CrgRoad::nan_count`] says how many values were replaced.
+//! **NaN grid values** (`*` fields in ASCII, NaN bit patterns in binary) are first
+//! treated by the modifiers' `grid_nan_mode` (by default: the value to the right, else
+//! to the left, as the C library); any left (mode 0, no `grid_nan_mode`, no modifiers)
+//! are replaced by the nearest valid value along v in the same cross section (on a tie,
+//! the one to the right, i.e. lower v); a cross section without any valid value copies
+//! the nearest cross section in u that has one. So for a point next to a NaN region
+//! [`CrgRoad::height_m`] interpolates between valid values, and NaN never escapes from
+//! it (the C library returns NaN where NaNs are left). [`CrgRoad::nan_count`] says how
+//! many values the file had.
 //!
 //! # Supported
 //!
@@ -47,8 +59,9 @@
 //!   `$KD_Definition` (`$ROAD_CRG_MPRO` is skipped), and `$ROAD_CRG_FILE` references
 //!   (the name may span lines; `$VAR` expands; a relative name is looked up next to the
 //!   including file, then in the current directory as the format says; the including
-//!   file's `$ROAD_CRG_OPTS`/`$ROAD_CRG_MODS` block replaces the referenced file's whole
-//!   block, its `$ROAD_CRG` keys override single keys), closed by any line starting with
+//!   file's `$ROAD_CRG_OPTS` block replaces the referenced file's whole
+//!   block, its `$ROAD_CRG` keys override single keys, `$ROAD_CRG_MODS` blocks combine
+//!   as the C loader reads them), closed by any line starting with
 //!   `$`, comment lines starting with `*`, inline comments after `!`; data after the
 //!   `$$$$…` line.
 //! * Data formats `#:LRFI` (ASCII, 10 characters per value, 8 per line), `#:LDFI`
@@ -76,10 +89,6 @@
 //!   the reference line to its start).
 //! * explicit `reference line x/y/u` channels; the long
 //!   binary formats `LRBI`/`LDBI`.
-//! * **Modifiers are never applied.** A `$ROAD_CRG_MODS` block is checked for known keys
-//!   and kept as text ([`CrgRoad::ignored_modifiers`]); the official tools' default
-//!   pipeline, which moves the road's start to x = y = z = 0, is not reproduced: heights
-//!   are given in the file's own x-y frame.
 //!
 //! Deviations from the C library where it is buggy (as the MATLAB reference does):
 //! the v range (banking clamp, borders) is that of the long sections; END_PHI defaults
@@ -89,6 +98,10 @@
 use std::path::{Path, PathBuf};
 
 use crate::input::InputError;
+
+#[path = "crg_mods.rs"]
+mod mods;
+pub use mods::CrgModifiers;
 
 /// Interval and fraction on a uniform axis of `n ≥ 2` nodes from the fractional index
 /// `f`, as the C library: before the start the first node (fraction 0), past the end the
@@ -153,7 +166,11 @@ pub struct CrgRoad {
     border_u: (BorderMode, f64),
     border_v: (BorderMode, f64),
     grid: SearchGrid,
-    modifiers: Vec<(String, String)>,
+    /// Heading per cross section as the C library's phi channel (index 0 = START_PHI;
+    /// empty without a phi channel), for [`CrgRoad::heading_uv`].
+    phi: Vec<f64>,
+    /// The modifiers applied (key, value), empty with [`CrgModifiers::None`].
+    modifiers: Vec<(&'static str, f64)>,
     fallback_z: f64,
 }
 
@@ -187,8 +204,14 @@ impl std::fmt::Debug for CrgRoad {
 }
 
 impl CrgRoad {
-    /// Read and prepare a CRG file.
+    /// Read and prepare a CRG file, placed as applications of the C library place it
+    /// ([`CrgModifiers::Library`]).
     pub fn load(path: &Path) -> Result<Self, InputError> {
+        Self::load_with(path, CrgModifiers::Library)
+    }
+
+    /// Read and prepare a CRG file with the modifiers chosen.
+    pub fn load_with(path: &Path, modifiers: CrgModifiers) -> Result<Self, InputError> {
         if let Ok(m) = std::fs::metadata(path)
             && m.len() > MAX_FILE_BYTES
         {
@@ -203,18 +226,28 @@ impl CrgRoad {
             path: path.to_path_buf(),
             cause,
         })?;
-        Self::parse(&bytes, path)
+        Self::parse_with(&bytes, path, modifiers)
     }
 
-    /// Parse the contents of a CRG file; `path` names it in errors.
+    /// Parse the contents of a CRG file ([`CrgModifiers::Library`]); `path` names it in
+    /// errors.
     pub fn parse(bytes: &[u8], path: &Path) -> Result<Self, InputError> {
+        Self::parse_with(bytes, path, CrgModifiers::Library)
+    }
+
+    /// Parse the contents of a CRG file with the modifiers chosen.
+    pub fn parse_with(
+        bytes: &[u8],
+        path: &Path,
+        modifiers: CrgModifiers,
+    ) -> Result<Self, InputError> {
         let e = Err_ { path };
         let mut h = parse_header(bytes, &e)?;
         let Some(include) = h.include.take() else {
-            return build(bytes, h, &e);
+            return build(bytes, h, &e, modifiers, path);
         };
         let (h, data, data_path) = resolve_includes(h, include, path, 0)?;
-        build(&data, h, &Err_ { path: &data_path })
+        build(&data, h, &Err_ { path: &data_path }, modifiers, path)
     }
 
     /// Surface height at world (x, y), m: x, y → u, v on the reference line, then
@@ -230,8 +263,8 @@ impl CrgRoad {
         if z.is_finite() { z } else { self.fallback_z }
     }
 
-    /// Height at road coordinates (u, v), m, as `crgEvaluv2z` without modifiers or
-    /// smoothing: bilinear in the grid, plus the reference-line z and `banking · v`
+    /// Height at road coordinates (u, v), m, as `crgEvaluv2z` without smoothing (after
+    /// the modifiers chosen at load): bilinear in the grid, plus the reference-line z and `banking · v`
     /// (v clamped to the long sections), both linear in u. Outside the grid in u or v
     /// the border mode decides: keep the last cross section / long section and add the
     /// border offsets, or (zero) the offsets alone; NaN for a NaN coordinate.
@@ -559,14 +592,65 @@ impl CrgRoad {
         (self.phi_first, self.phi_last)
     }
 
-    /// Number of NaN grid values replaced at load time.
+    /// Number of NaN grid values in the file (treated by the modifiers' `grid_nan_mode`
+    /// or filled at load time).
     pub fn nan_count(&self) -> usize {
         self.nan_count
     }
 
-    /// `$ROAD_CRG_MODS` entries of the file (key, value text): **not applied**.
-    pub fn ignored_modifiers(&self) -> &[(String, String)] {
+    /// The modifiers applied (key in `$ROAD_CRG_MODS` spelling, value) after the C
+    /// library's check completed them; empty with [`CrgModifiers::None`] or an empty
+    /// `$ROAD_CRG_MODS` block.
+    pub fn modifiers(&self) -> &[(&'static str, f64)] {
         &self.modifiers
+    }
+
+    /// Heading of the reference line at u, rad, as `crgEvaluv2pk` gives it: the phi of
+    /// the cross section at or before u (not interpolated), START_PHI within 0.5 m of
+    /// the start and END_PHI within 0.5 m of the end or without a phi channel.
+    pub fn heading_uv(&self, u: f64) -> f64 {
+        let frac = (u - self.u_first) / self.u_inc;
+        let index = if frac < 0.0 || frac.is_nan() {
+            0
+        } else {
+            (frac as usize).min(self.nu - 2)
+        };
+        let n_u = ((0.5 / self.u_inc) as usize).max(1);
+        if n_u > index {
+            self.phi_first
+        } else if index + n_u >= self.phi.len() {
+            self.phi_last
+        } else {
+            self.phi[index]
+        }
+    }
+
+    /// Turn the road by `angle` about `center` (as the C library's `rotatePoint`), then
+    /// shift it by `d` (x, y, z): `crgDataApplyTransformations`' last step.
+    fn transform(&mut self, center: [f64; 2], angle: f64, d: [f64; 3]) {
+        for p in &mut self.phi {
+            *p += angle;
+        }
+        self.phi_first += angle;
+        self.phi_last += angle;
+        self.cs_first = [self.phi_first.cos(), self.phi_first.sin()];
+        self.cs_last = [self.phi_last.cos(), self.phi_last.sin()];
+        for p in [&mut self.first, &mut self.last] {
+            mods::rotate_point(p, center, angle);
+            *p = [p[0] + d[0], p[1] + d[1]];
+        }
+        for (x, y) in self.px.iter_mut().zip(self.py.iter_mut()) {
+            let mut p = [*x, *y];
+            mods::rotate_point(&mut p, center, angle);
+            (*x, *y) = (p[0] + d[0], p[1] + d[1]);
+        }
+        match &mut self.ref_z {
+            Profile::Const(c) => *c += d[2],
+            Profile::PerRow(z) => z.iter_mut().for_each(|z| *z += d[2]),
+        }
+        let nv = self.v.len();
+        let margin = self.v[0].abs().max(self.v[nv - 1].abs()) + 2.0;
+        self.grid = SearchGrid::build(&self.px, &self.py, margin);
     }
 
     /// The file this road was read from.
@@ -810,33 +894,6 @@ const IGNORED_OPTS: &[&str] = &[
     "CHECK_TOL",
 ];
 
-const MOD_KEYS: &[&str] = &[
-    "SCALE_Z_GRID",
-    "SCALE_SLOPE",
-    "SCALE_BANKING",
-    "SCALE_LENGTH",
-    "SCALE_WIDTH",
-    "SCALE_CURVATURE",
-    "GRID_NAN_MODE",
-    "GRID_NAN_OFFSET",
-    "REFPOINT_V",
-    "REFPOINT_V_FRACTION",
-    "REFPOINT_V_OFFSET",
-    "REFPOINT_U",
-    "REFPOINT_U_FRACTION",
-    "REFPOINT_U_OFFSET",
-    "REFPOINT_X",
-    "REFPOINT_Y",
-    "REFPOINT_Z",
-    "REFPOINT_PHI",
-    "REFLINE_OFFSET_X",
-    "REFLINE_OFFSET_Y",
-    "REFLINE_OFFSET_Z",
-    "REFLINE_OFFSET_PHI",
-    "REFLINE_ROTCENTER_X",
-    "REFLINE_ROTCENTER_Y",
-];
-
 struct Header {
     road: std::collections::HashMap<&'static str, At>,
     format: Format,
@@ -844,13 +901,13 @@ struct Header {
     channels: Vec<(Channel, usize)>,
     border_u: (BorderMode, f64),
     border_v: (BorderMode, f64),
-    modifiers: Vec<(String, String)>,
+    /// `$ROAD_CRG_MODS` blocks (with those of referenced files after resolving).
+    mods: mods::FileMods,
     /// The file named by a `$ROAD_CRG_FILE` block (its lines joined) and the block's line.
     include: Option<(String, usize)>,
-    /// Whether the file has a `$ROAD_CRG_OPTS` / `$ROAD_CRG_MODS` block (an including
-    /// file's block replaces the included file's whole block).
+    /// Whether the file has a `$ROAD_CRG_OPTS` block (an including file's block replaces
+    /// the included file's whole block).
     has_opts: bool,
-    has_mods: bool,
     /// Byte offset and line number where the data start.
     data_start: usize,
     data_line: usize,
@@ -904,10 +961,9 @@ fn parse_header(buf: &[u8], e: &Err_) -> Result<Header, InputError> {
         channels: Vec::new(),
         border_u: (BorderMode::Keep, 0.0),
         border_v: (BorderMode::Keep, 0.0),
-        modifiers: Vec::new(),
+        mods: mods::FileMods::default(),
         include: None,
         has_opts: false,
-        has_mods: false,
         data_start: 0,
         data_line: 0,
     };
@@ -951,8 +1007,7 @@ fn parse_header(buf: &[u8], e: &Err_) -> Result<Header, InputError> {
                         Section::Opts
                     }
                     "ROAD_CRG_MODS" => {
-                        h.modifiers.clear();
-                        h.has_mods = true;
+                        h.mods.start_block();
                         Section::Mods
                     }
                     "ROAD_CRG_MPRO" => Section::Skip,
@@ -966,6 +1021,7 @@ fn parse_header(buf: &[u8], e: &Err_) -> Result<Header, InputError> {
                             ));
                         }
                         h.include = Some((String::new(), line_no));
+                        h.mods.mark_include();
                         Section::File
                     }
                     _ => {
@@ -1066,14 +1122,8 @@ fn parse_header(buf: &[u8], e: &Err_) -> Result<Header, InputError> {
             }
             Section::Mods => {
                 let (k, v) = key_value()?;
-                if !MOD_KEYS.contains(&k.as_str()) {
-                    return Err(e.invalid(
-                        format!("line {line_no} `{k}`"),
-                        v,
-                        "unknown $ROAD_CRG_MODS key",
-                    ));
-                }
-                h.modifiers.push((k, v));
+                h.mods
+                    .push(mods::parse_entry(&k, &v, line_no, e.path)?, e.path)?;
             }
             Section::Kd => {
                 if let Some(f) = t.strip_prefix("#:") {
@@ -1166,9 +1216,7 @@ fn resolve_includes(
         h.border_u = outer.border_u;
         h.border_v = outer.border_v;
     }
-    if outer.has_mods {
-        h.modifiers = outer.modifiers;
-    }
+    h.mods = mods::FileMods::nest(outer.mods, h.mods);
     h.road.extend(outer.road);
     Ok((h, data, data_path))
 }
@@ -1296,7 +1344,20 @@ enum Target {
     Z(usize),
 }
 
-fn build(buf: &[u8], h: Header, e: &Err_) -> Result<CrgRoad, InputError> {
+/// Build the road from the resolved header `h` and the data in `buf` (the file `e`
+/// names); `top` is the file loaded, which modifier errors name.
+fn build(
+    buf: &[u8],
+    h: Header,
+    e: &Err_,
+    modifiers: CrgModifiers,
+    top: &Path,
+) -> Result<CrgRoad, InputError> {
+    // Checked before the data are read: a bad modifier is reported first.
+    let mods = match modifiers {
+        CrgModifiers::Library => Some(h.mods.resolve(top)?),
+        CrgModifiers::None => None,
+    };
     // --- channels
     let nch = h.channels.len();
     if nch == 0 {
@@ -1340,7 +1401,7 @@ fn build(buf: &[u8], h: Header, e: &Err_) -> Result<CrgRoad, InputError> {
         )));
     }
     longs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let v: Vec<f64>;
+    let mut v: Vec<f64>;
     let mut v_uniform = None;
     if explicit {
         for w in longs.windows(2) {
@@ -1398,7 +1459,7 @@ fn build(buf: &[u8], h: Header, e: &Err_) -> Result<CrgRoad, InputError> {
 
     // --- u axis
     let u_first = h.get("REFERENCE_LINE_START_U").unwrap_or(0.0);
-    let u_inc = h.get("REFERENCE_LINE_INCREMENT").unwrap_or(0.01);
+    let mut u_inc = h.get("REFERENCE_LINE_INCREMENT").unwrap_or(0.01);
     if u_inc.is_nan() || u_inc < 1e-6 {
         let line = h.road.get("REFERENCE_LINE_INCREMENT").map_or(0, |a| a.line);
         return Err(e.invalid(
@@ -1464,24 +1525,67 @@ fn build(buf: &[u8], h: Header, e: &Err_) -> Result<CrgRoad, InputError> {
         ));
     }
 
-    // --- NaN filling
+    // --- header values the modifiers may change
+    let g = |k: &str| h.get(k);
+    let has_phi = refs[0].is_some();
+    let phi_first =
+        g("REFERENCE_LINE_START_PHI").unwrap_or(if has_phi { rows.phi[1] } else { 0.0 });
+    let mut phi_last =
+        g("REFERENCE_LINE_END_PHI").unwrap_or(if has_phi { rows.phi[nu - 1] } else { phi_first });
+    if has_phi {
+        rows.phi[0] = phi_first; // as the C library's channel (the file's value is ignored)
+    }
+    let mut end_xy = g("REFERENCE_LINE_END_X").zip(g("REFERENCE_LINE_END_Y"));
+    let mut z_end = g("REFERENCE_LINE_END_Z");
+    let mut s_start = g("REFERENCE_LINE_START_S").unwrap_or(0.0);
+    let mut b_start = g("REFERENCE_LINE_START_B").unwrap_or(0.0);
+    let mut b_end = g("REFERENCE_LINE_END_B").unwrap_or(0.0);
+    let mut c_v = mods::c_v_range(
+        g("LONG_SECTION_V_RIGHT"),
+        g("LONG_SECTION_V_LEFT"),
+        explicit.then_some(&v[..]),
+    );
+
+    // --- modifiers: scales and NaN handling (before the line is integrated)
+    if let Some(m) = &mods {
+        let (mut xy_valid, mut z_valid) = (end_xy.is_some(), z_end.is_some());
+        m.scale_and_fill(mods::Channels {
+            z: &mut rows.z,
+            nv,
+            slope: &mut rows.slope,
+            s_start: &mut s_start,
+            bank: &mut rows.bank,
+            b_start: &mut b_start,
+            b_end: &mut b_end,
+            u_inc: &mut u_inc,
+            v: &mut v,
+            v_uniform: &mut v_uniform,
+            c_v: &mut c_v,
+            phi: &mut rows.phi,
+            phi_first,
+            phi_last: &mut phi_last,
+            end_xy: &mut xy_valid,
+            end_z: &mut z_valid,
+        });
+        if !xy_valid {
+            end_xy = None;
+        }
+        if !z_valid {
+            z_end = None;
+        }
+    }
+
+    // --- NaN filling (what the modifiers left)
     let nan_count = rows.nan;
-    if nan_count > 0 {
+    if rows.z.iter().any(|z| z.is_nan()) {
         fill_nans(&mut rows.z, nu, &v).map_err(|()| {
             e.parse("every grid value is NaN (`*` fields or NaN bit patterns)".into())
         })?;
     }
 
     // --- reference line
-    let g = |k: &str| h.get(k);
     let x0 = g("REFERENCE_LINE_START_X").unwrap_or(0.0);
     let y0 = g("REFERENCE_LINE_START_Y").unwrap_or(0.0);
-    let has_phi = refs[0].is_some();
-    let phi_first =
-        g("REFERENCE_LINE_START_PHI").unwrap_or(if has_phi { rows.phi[1] } else { 0.0 });
-    let phi_last =
-        g("REFERENCE_LINE_END_PHI").unwrap_or(if has_phi { rows.phi[nu - 1] } else { phi_first });
-    let end_xy = g("REFERENCE_LINE_END_X").zip(g("REFERENCE_LINE_END_Y"));
     let mut px = vec![0.0; nu];
     let mut py = vec![0.0; nu];
     if !has_phi {
@@ -1523,7 +1627,6 @@ fn build(buf: &[u8], h: Header, e: &Err_) -> Result<CrgRoad, InputError> {
 
     // --- reference-line z
     let z_start = g("REFERENCE_LINE_START_Z").unwrap_or(0.0);
-    let s_start = g("REFERENCE_LINE_START_S").unwrap_or(0.0);
     let ref_z = if refs[1].is_some() || s_start.abs() > 0.0 {
         let s = |i: usize| {
             if refs[1].is_some() {
@@ -1533,7 +1636,7 @@ fn build(buf: &[u8], h: Header, e: &Err_) -> Result<CrgRoad, InputError> {
             }
         };
         let mut z = vec![0.0; nu];
-        if let Some(z_end) = g("REFERENCE_LINE_END_Z") {
+        if let Some(z_end) = z_end {
             z[nu - 1] = z_end;
             for i in (1..nu).rev() {
                 z[i - 1] = z[i] - s(i) * u_inc;
@@ -1553,8 +1656,6 @@ fn build(buf: &[u8], h: Header, e: &Err_) -> Result<CrgRoad, InputError> {
     } else {
         Profile::Const(z_start)
     };
-    let b_start = g("REFERENCE_LINE_START_B").unwrap_or(0.0);
-    let b_end = g("REFERENCE_LINE_END_B").unwrap_or(0.0);
     let bank = if refs[2].is_some() {
         Some(Profile::PerRow(std::mem::take(&mut rows.bank)))
     } else if b_start.abs() > 0.0 || b_end.abs() > 0.0 {
@@ -1587,9 +1688,14 @@ fn build(buf: &[u8], h: Header, e: &Err_) -> Result<CrgRoad, InputError> {
         border_u: h.border_u,
         border_v: h.border_v,
         grid,
-        modifiers: h.modifiers,
+        phi: if has_phi { rows.phi } else { Vec::new() },
+        modifiers: mods.as_ref().map_or_else(Vec::new, |m| m.entries()),
         fallback_z: 0.0,
     };
+    // --- modifiers: the road moved to its reference point or by its offsets
+    if let Some(m) = &mods {
+        m.place(&mut road, c_v);
+    }
     let z0 = road.height_uv(u_first, 0.0);
     road.fallback_z = if z0.is_finite() { z0 } else { 0.0 };
     Ok(road)

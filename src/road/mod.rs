@@ -14,7 +14,7 @@ mod iso8608;
 mod obstacle;
 
 pub use config::{RoadError, load_csv_profile, load_road, parse_road};
-pub use crg::CrgRoad;
+pub use crg::{CrgModifiers, CrgRoad};
 pub use iso8608::{Iso8608Class, Iso8608Surface, bessel_k1, isotropic_coherence};
 pub use obstacle::{Obstacle, ObstacleShape};
 
