@@ -36,7 +36,9 @@
 //!
 //! Values are read as the C library reads them (`atof`, `atoi` for `grid_nan_mode`):
 //! the leading number of the text; a value with no leading number is an error here
-//! (the C library would read 0). Refused as `crgCheckMods` refuses them: a reference
+//! (the C library would read 0), as is one out of a physical range the C library does
+//! not check (positions and offsets ±1e7 m, angles ±1e3 rad, scales ±1e3, length and
+//! width scales 1e-3..1e3, `grid_nan_offset` ±1e3 m). Refused as `crgCheckMods` refuses them: a reference
 //! point together with reference-line offsets, `refpoint_u` with `refpoint_u_fraction`
 //! (or v likewise), `scale_length`/`scale_width` ≤ 0, `grid_nan_mode` other than 0, 1,
 //! 2, and `grid_nan_offset` without `grid_nan_mode` or with mode 0.
@@ -228,17 +230,28 @@ pub(super) fn parse_entry(
             None => return Err(invalid("not a number")),
         }
     };
-    if matches!(
-        k,
-        Key::ScaleZ | Key::ScaleSlope | Key::ScaleBank | Key::ScaleLength | Key::ScaleWidth
-    ) && value.abs() > 1e6
-    {
-        return Err(invalid("a scale factor beyond ±1e6"));
+    // Physical ranges (the C library has none): beyond them the placed road's
+    // coordinates lose their precision or overflow.
+    let (limit, what) = match k {
+        Key::ScaleZ | Key::ScaleSlope | Key::ScaleBank | Key::ScaleCurvature => {
+            (1e3, "a scale factor within ±1e3")
+        }
+        Key::ScaleLength | Key::ScaleWidth => (1e3, "a scale factor within 1e-3..1e3"),
+        Key::RefPointPhi | Key::OffsetPhi => (1e3, "an angle within ±1e3 rad"),
+        Key::RefPointUFrac | Key::RefPointVFrac => (1e3, "a fraction within ±1e3"),
+        Key::NanMode => (2.0, ""),
+        Key::NanOffset => (1e3, "a height offset within ±1e3 m"),
+        _ => (1e7, "a position or offset within ±1e7 m"),
+    };
+    if value.abs() > limit {
+        return Err(invalid(&format!("out of range: expected {what}")));
     }
-    if matches!(k, Key::ScaleLength | Key::ScaleWidth) && value <= 0.0 {
-        return Err(invalid(
-            "must be positive (crgCheckMods refuses a length or width scale ≤ 0)",
-        ));
+    if matches!(k, Key::ScaleLength | Key::ScaleWidth) && value < 1e-3 {
+        return Err(invalid(if value <= 0.0 {
+            "must be positive (crgCheckMods refuses a length or width scale ≤ 0)"
+        } else {
+            "out of range: expected a scale factor within 1e-3..1e3"
+        }));
     }
     Ok(Entry {
         key: k,
@@ -768,6 +781,9 @@ mod tests {
         assert!(f.resolve(p).is_err());
         assert!(parse_entry("GRID_NAN_MODE", "3", 1, p).is_err());
         assert!(parse_entry("SCALE_WIDTH", "0", 1, p).is_err());
+        assert!(parse_entry("SCALE_LENGTH", "1e-300", 1, p).is_err());
+        assert!(parse_entry("REFPOINT_X", "1e300", 1, p).is_err());
+        assert!(parse_entry("REFPOINT_PHI", "-1e9", 1, p).is_err());
         assert!(parse_entry("REFPOINT_X", "east", 1, p).is_err());
     }
 }
