@@ -59,7 +59,9 @@ fn default_lateral_period() -> f64 {
 #[derive(Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 enum RawSurface {
-    Flat,
+    /// Flat (an empty struct variant so that `deny_unknown_fields` refuses keys given to
+    /// it: serde's internally tagged unit variants ignore them).
+    Flat {},
     Sine {
         amplitude_m: f64,
         wavelength_m: f64,
@@ -315,7 +317,7 @@ pub fn parse_road(text: &str, path: &Path) -> Result<RoadModel, RoadError> {
 
 fn surface(raw: RawSurface, path: &Path, depth: usize) -> Result<Surface, RoadError> {
     Ok(match raw {
-        RawSurface::Flat => Surface::Flat,
+        RawSurface::Flat {} => Surface::Flat,
         RawSurface::Sine {
             amplitude_m,
             wavelength_m,

@@ -89,7 +89,10 @@ fn default_fishhook_dwell() -> f64 {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 enum RawSteering {
-    None,
+    /// No steering. An empty struct variant, not a unit one: serde's internally tagged unit
+    /// variants accept any other key silently, `deny_unknown_fields` applies to struct
+    /// variants only.
+    None {},
     Step {
         start_s: f64,
         angle_deg: f64,
@@ -574,8 +577,8 @@ impl Scenario {
             )
         };
         let d = std::f64::consts::PI / 180.0;
-        let steering = match raw.steering.unwrap_or(RawSteering::None) {
-            RawSteering::None => SteeringSpec::Open(SteeringProgram::None),
+        let steering = match raw.steering.unwrap_or(RawSteering::None {}) {
+            RawSteering::None {} => SteeringSpec::Open(SteeringProgram::None),
             RawSteering::Step {
                 start_s,
                 angle_deg,

@@ -125,7 +125,8 @@ enum RawScenarioRef {
 #[derive(Debug, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 enum RawDesign {
-    FullFactorial,
+    /// Every combination (an empty struct variant: a unit one would ignore keys given to it).
+    FullFactorial {},
     LatinHypercube { samples: usize, seed: u64 },
     List { cases: Vec<toml::Table> },
 }
@@ -480,7 +481,7 @@ impl Study {
                     "a condition lists its values (`values = [...]`): every design meets each",
                 ));
             }
-            if matches!(raw.design, RawDesign::FullFactorial)
+            if matches!(raw.design, RawDesign::FullFactorial {})
                 && matches!(domain, Domain::Range { levels: None, .. })
             {
                 return Err(invalid(
@@ -546,7 +547,7 @@ impl Study {
         }
         parameters.sort_by_key(|p| p.role == Role::Condition);
         let design = match raw.design {
-            RawDesign::FullFactorial => Design::FullFactorial,
+            RawDesign::FullFactorial {} => Design::FullFactorial,
             RawDesign::LatinHypercube { samples, seed } => {
                 if !(1..=MAX_CASES).contains(&samples) {
                     return Err(invalid(

@@ -360,6 +360,26 @@ impl TireParams {
                 "longitudinal slip stiffness at FNOMIN must be positive",
             ));
         }
+        // Sign conventions (TYDEX/ISO W-axis, the file's own): κ > 0 driving must give
+        // Fx > 0 (Kx > 0, above), and tan α = Vy/|Vx| > 0 must give Fy < 0, a force against
+        // the sliding: Ky = ∂Fy/∂α < 0, i.e. PKY1 < 0 (PKY2 > 0 above; By = Ky/(Cy·Dy)
+        // makes the sign of PDY1 irrelevant). PKY1 > 0 pushes the tyre further into the
+        // slide: every corner diverges.
+        if m.ky(fz0, 0.0) > 0.0 {
+            return Err(bad(
+                "pky1",
+                m.pky1,
+                "must be negative: in the TYDEX/ISO W-axis a positive slip angle (tan α = Vy/|Vx|) gives a negative lateral force (Ky = ∂Fy/∂α < 0); a positive PKY1 makes the tyre push into the slide (a file written for another axis convention needs its lateral signs converted)",
+            ));
+        }
+        r(
+            path,
+            "pky3",
+            m.pky3,
+            -5.0,
+            1.9,
+            "the cornering stiffness' camber factor 1 - PKY3·|γ| must stay positive up to |γ| = 0.5 rad (about 0 to 1 in published files)",
+        )?;
         if m.ky(fz0, 0.0).abs() < 0.5 * fz0 {
             return Err(bad(
                 "pky1",

@@ -223,7 +223,32 @@ fn lex(text: &str, path: &Path, report: &mut Vec<String>) -> Result<Sections, Ti
                 Err(_) => return Err(perr(path, n, format!("{key} = `{v}`: not a number"))),
             }
         };
-        let keys = out.entry(sec).or_default();
+        let keys = out.entry(sec.clone()).or_default();
+        if let Some(first) = keys.get(&key) {
+            // A key given twice: the same value is noted, two values are refused (which one
+            // the file means is not for the reader to guess; a later one used to win
+            // silently).
+            let same = match (&first.value, &value) {
+                (Value::Num(a), Value::Num(b)) => a.to_bits() == b.to_bits(),
+                (Value::Str(a), Value::Str(b)) => a == b,
+                _ => false,
+            };
+            if !same {
+                return Err(perr(
+                    path,
+                    n,
+                    format!(
+                        "[{sec}] {key} is given again (first at line {}) with another value: remove one",
+                        first.line
+                    ),
+                ));
+            }
+            report.push(format!(
+                "[{sec}] {key} is given twice (lines {} and {n}) with the same value",
+                first.line
+            ));
+            continue;
+        }
         keys.insert(key, Entry { value, line: n });
     }
     for (sec, rows) in table_rows {

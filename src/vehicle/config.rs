@@ -1021,7 +1021,110 @@ impl VehicleConfig {
         cfg.check_structure()?;
         cfg.kinematics_origin_m = cfg.hardpoint_origin()?;
         cfg.check_joint_limits()?;
+        cfg.check_joint_axes()?;
         Ok(cfg)
+    }
+
+    /// Each corner's joints against the corner's geometry, in the chassis frame (ISO 8855:
+    /// x forward, y left, z up): a slider's suspension axis within 30° of vertical and
+    /// pointing up (its travel is the wheel's bump travel); a corner that follows its
+    /// hardpoints slides along their design wheel path instead, and its URDF axis must
+    /// agree with that path within 30°; a steering axis (kingpin) within 30° of vertical;
+    /// a wheel's spin axle within 30° of the lateral axis. A revolute wheel joint is
+    /// refused: the wheel spins without limit in this model, so its limits would be lost.
+    fn check_joint_axes(&self) -> Result<(), VehicleError> {
+        let zero = self.urdf.zero_poses(Pose::identity());
+        let chassis_rot = zero[&self.chassis_link].rotation;
+        let axis_of = |name: &str| {
+            self.urdf.joints.iter().find(|j| j.name == name).map(|j| {
+                let frame = zero[&j.parent] * j.origin;
+                (j, chassis_rot.inverse() * (frame.rotation * j.axis))
+            })
+        };
+        let deg = |a: DVec3, b: DVec3| a.normalize().dot(b.normalize()).clamp(-1.0, 1.0).acos().to_degrees();
+        let bad = |j: &super::urdf::UrdfJoint, what: &str, a: DVec3, reason: String| {
+            VehicleError::Input(InputError::BadElement {
+                path: self.urdf.path.clone(),
+                element: format!("joint `{}` {what}", j.name),
+                value: format!("[{:.3}, {:.3}, {:.3}] in the chassis frame", a.x, a.y, a.z),
+                reason,
+            })
+        };
+        for c in &self.corners {
+            let id = c.id.as_str();
+            if let Some((j, a)) = axis_of(&c.suspension_joint) {
+                match &c.travel_table {
+                    None => {
+                        let off = deg(a, DVec3::Z);
+                        if off > 30.0 {
+                            return Err(bad(
+                                j,
+                                "axis",
+                                a,
+                                format!(
+                                    "corner {id}'s suspension slides {off:.0}° from the chassis' vertical (z up): a slider corner's axis is its bump travel and must lie within 30° of +z (a reversed axis turns bump into rebound)"
+                                ),
+                            ));
+                        }
+                    }
+                    Some(t) => {
+                        let r = t.design().wheel_center_rate;
+                        let path = DVec3::new(r.x, r.y, r.z);
+                        let off = deg(a, path);
+                        if off > 30.0 {
+                            return Err(bad(
+                                j,
+                                "axis",
+                                a,
+                                format!(
+                                    "corner {id} follows its hardpoints, whose design wheel path is [{:.3}, {:.3}, {:.3}]: the joint's axis is {off:.0}° from it (at most 30°; the simulation slides the carrier along the hardpoints' path)",
+                                    path.x / path.length(),
+                                    path.y / path.length(),
+                                    path.z / path.length()
+                                ),
+                            ));
+                        }
+                    }
+                }
+            }
+            if let Some((j, a)) = c.steering_joint.as_deref().and_then(axis_of) {
+                let off = deg(a, DVec3::Z).min(deg(-a, DVec3::Z));
+                if off > 30.0 {
+                    return Err(bad(
+                        j,
+                        "axis",
+                        a,
+                        format!(
+                            "corner {id}'s steering axis is {off:.0}° from the chassis' vertical: a kingpin axis lies within 30° of it (inclination and caster are about 5–15°)"
+                        ),
+                    ));
+                }
+            }
+            if let Some((j, a)) = c.wheel_joint.as_deref().and_then(axis_of) {
+                let off = deg(a, DVec3::Y).min(deg(-a, DVec3::Y));
+                if off > 30.0 {
+                    return Err(bad(
+                        j,
+                        "axis",
+                        a,
+                        format!(
+                            "corner {id}'s wheel spins about an axle {off:.0}° from the chassis' lateral axis (y): a wheel's axle lies within 30° of it (camber and toe are a few degrees)"
+                        ),
+                    ));
+                }
+                if let (UrdfJointKind::Revolute, Some((lo, hi))) = (j.kind, j.limits) {
+                    return Err(bad(
+                        j,
+                        "type",
+                        a,
+                        format!(
+                            "corner {id}'s wheel joint is revolute with limits {lo} to {hi} rad, but a wheel spins without limit in this model (the limits would be ignored): make it `continuous`"
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The suspension joints' URDF limits must lie beyond the stops' solid points: a limit

@@ -125,6 +125,46 @@ pub struct UrdfModel {
     pub root: String,
 }
 
+/// URDF elements the model reads (anything else, e.g. `<transmission>`, `<gazebo>`,
+/// `<calibration>`, `<safety_controller>`, is reported, not silently dropped).
+const USED_ELEMENTS: &[&str] = &[
+    "robot", "link", "joint", "inertial", "origin", "mass", "inertia", "visual", "collision",
+    "geometry", "box", "cylinder", "capsule", "sphere", "mesh", "material", "color", "texture",
+    "parent", "child", "axis", "limit", "dynamics",
+];
+
+/// The elements of a URDF text that the model does not read, with their lines (comments,
+/// processing instructions and closing tags skipped; the first of each name only).
+fn unused_elements(text: &str) -> Vec<(String, usize)> {
+    let mut out: Vec<(String, usize)> = Vec::new();
+    let mut rest = text;
+    let mut offset = 0;
+    while let Some(i) = rest.find('<') {
+        let after = &rest[i + 1..];
+        let skip = if after.starts_with("!--") {
+            after.find("-->").map_or(after.len(), |e| e + 3)
+        } else if after.starts_with('!') || after.starts_with('?') || after.starts_with('/') {
+            after.find('>').map_or(after.len(), |e| e + 1)
+        } else {
+            let name: String = after
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || matches!(c, '_' | '-' | ':' | '.'))
+                .collect();
+            if !name.is_empty()
+                && !USED_ELEMENTS.contains(&name.as_str())
+                && !out.iter().any(|(n, _)| *n == name)
+            {
+                let line = text[..offset + i].matches('\n').count() + 1;
+                out.push((name.clone(), line));
+            }
+            name.len()
+        };
+        offset += i + 1 + skip;
+        rest = &text[offset.min(text.len())..];
+    }
+    out
+}
+
 fn pose_of(p: &urdf_rs::Pose) -> Pose {
     let [x, y, z] = p.xyz.0;
     let [r, pi, ya] = p.rpy.0;
@@ -182,6 +222,12 @@ impl UrdfModel {
                 ))
             }
         };
+        for (name, line) in unused_elements(&text) {
+            eprintln!(
+                "warning: {}: line {line}: <{name}> is not used by this model (rigid links, fixed / revolute / continuous / prismatic joints with axes, limits and dynamics; geometry for display): ignored",
+                path.display()
+            );
+        }
         let mut links = HashMap::new();
         for l in &robot.links {
             if links.contains_key(&l.name) {
@@ -305,6 +351,15 @@ impl UrdfModel {
                 ));
             }
             finite_origin(format!("joint `{}` origin", j.name), &j.origin)?;
+            if let Some(m) = &j.mimic {
+                // A mimic couples this joint to another; the model would move them
+                // independently, so the coupling would be silently lost.
+                return Err(bad(
+                    format!("joint `{}` <mimic>", j.name),
+                    format!("joint=\"{}\"", m.joint),
+                    "joint coupling is not modelled (each corner's joints move on their own; steering is applied to every steering joint from the program): remove the <mimic> element",
+                ));
+            }
             let kind = match &j.joint_type {
                 urdf_rs::JointType::Fixed => UrdfJointKind::Fixed,
                 urdf_rs::JointType::Revolute => UrdfJointKind::Revolute,

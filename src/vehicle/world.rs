@@ -148,6 +148,9 @@ impl JointFrame {
 struct Steer {
     origin: Pose,
     axis: DVec3,
+    /// The URDF joint's limits (lower, upper), rad: the rack's ends, where the road-wheel
+    /// angle stops whatever the program asks.
+    limits_rad: Option<(f64, f64)>,
 }
 
 /// A wheel, merged into the carrier body: its joint frame in the carrier body, axle in
@@ -393,6 +396,7 @@ impl VehicleWorld {
                     Steer {
                         origin: model.link_offsets[&j.parent] * j.origin,
                         axis: j.axis,
+                        limits_rad: j.limits,
                     }
                 });
                 let wheel = c.wheel_joint.as_deref().map(|w| {
@@ -627,8 +631,12 @@ impl VehicleWorld {
     /// Stage 1: the road-wheel angle of each steered corner.
     fn set_steering(&mut self, inputs: &[CornerInputs]) {
         for (ci, c) in self.corners.iter_mut().enumerate() {
-            if c.steer.is_some() {
-                c.steer_rad = inputs.get(ci).map_or(0.0, |i| i.steer_rad);
+            if let Some(s) = &c.steer {
+                let asked = inputs.get(ci).map_or(0.0, |i| i.steer_rad);
+                c.steer_rad = match s.limits_rad {
+                    Some((lo, hi)) => asked.clamp(lo, hi),
+                    None => asked,
+                };
             }
         }
     }
