@@ -13,6 +13,7 @@
 //! every modelling decision.
 #![warn(missing_docs)]
 
+pub mod aero;
 pub mod bench;
 pub mod cli;
 pub mod contact;

@@ -272,6 +272,137 @@ impl RunSetup {
     }
 }
 
+/// A scenario's programs against what its vehicle can do, before anything is built: a
+/// steering program needs a free vehicle with a steered corner (a guided quarter car
+/// cannot steer, and would run straight and report); a speed the drive must hold needs
+/// the tractive force for the tyres' rolling resistance and the drag at that speed
+/// (`max_drive_torque_nm` at the driven wheels' radius), or the run would end far below
+/// its program and still report.
+pub fn check_program_fits_vehicle(s: &Scenario, v: &VehicleConfig) -> Result<(), VehicleError> {
+    let invalid = |key: &str, value: String, reason: String| {
+        VehicleError::Input(crate::input::InputError::Invalid {
+            path: s.path.clone(),
+            key: key.into(),
+            value,
+            reason,
+        })
+    };
+    let steers = !matches!(
+        s.steering,
+        SteeringSpec::Open(SteeringProgram::None)
+    );
+    if steers {
+        let why = if v.is_guided() {
+            Some("is guided along the road (a quarter car): it cannot steer")
+        } else if v.corners.iter().all(|c| c.steering_joint.is_none()) {
+            Some("has no steered corner (no steering_joint)")
+        } else {
+            None
+        };
+        if let Some(why) = why {
+            return Err(invalid(
+                "steering.kind",
+                "(a [steering] program)".into(),
+                format!(
+                    "vehicle `{}` ({}) {why}; remove the [steering] table or run a vehicle that steers",
+                    v.name,
+                    v.path.display()
+                ),
+            ));
+        }
+    }
+    if v.is_guided() {
+        return Ok(());
+    }
+    // The speed the drive must hold: the program's highest, unless it coasts from (almost)
+    // the start.
+    let (key, held_m_s) = match s.speed {
+        crate::driver::SpeedProgram::Hold { speed_kph } => ("speed.speed_kph", speed_kph / 3.6),
+        crate::driver::SpeedProgram::Coast {
+            speed_kph,
+            release_s,
+        } if release_s > 0.5 => ("speed.speed_kph", speed_kph / 3.6),
+        crate::driver::SpeedProgram::Coast { .. } => return Ok(()),
+        crate::driver::SpeedProgram::Ramp {
+            from_kph, to_kph, ..
+        } => (
+            if to_kph >= from_kph {
+                "speed.to_kph"
+            } else {
+                "speed.from_kph"
+            },
+            from_kph.max(to_kph) / 3.6,
+        ),
+    };
+    if held_m_s <= 0.0 {
+        return Ok(());
+    }
+    let m = v.total_mass_kg();
+    let crr = v
+        .corners
+        .iter()
+        .map(|c| c.tire.rolling_resistance_coefficient)
+        .sum::<f64>()
+        / v.corners.len() as f64;
+    let rolling_n = crr * m * 9.81;
+    let radius_m = v
+        .corners
+        .iter()
+        .filter(|c| v.driven.contains(&c.id))
+        .map(|c| c.tire.unloaded_radius_m)
+        .fold(0.0, f64::max);
+    let drive_n = if v.driven.is_empty() || radius_m <= 0.0 {
+        0.0
+    } else {
+        v.drive_torque_limit_nm(held_m_s) / radius_m
+    };
+    let drag_n = v.aero.map_or(0.0, |a| a.forces(held_m_s).drag_n);
+    if drive_n < rolling_n + drag_n {
+        // The highest speed the drive holds: bisect drive force = resistance.
+        let excess = |u: f64| {
+            let d = if drive_n > 0.0 {
+                v.drive_torque_limit_nm(u) / radius_m
+            } else {
+                0.0
+            };
+            d - rolling_n - v.aero.map_or(0.0, |a| a.forces(u).drag_n)
+        };
+        let (mut lo, mut hi) = (0.0, held_m_s);
+        if excess(0.0) < 0.0 {
+            hi = 0.0;
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if excess(mid) >= 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let reach = lo;
+        return Err(invalid(
+            key,
+            format!("{:.1} km/h", held_m_s * 3.6),
+            format!(
+                "vehicle `{}` cannot hold this speed: its drive gives {drive_n:.0} N there (max_drive_torque_nm = {} N·m{}{}), against {rolling_n:.0} N of rolling resistance and {drag_n:.0} N of drag there; it holds at most {:.1} km/h on the level ({})",
+                v.name,
+                v.max_drive_torque_nm,
+                if v.driven.is_empty() {
+                    ", no driven_wheels".to_string()
+                } else {
+                    format!(" at the driven wheels' {radius_m:.3} m radius")
+                },
+                v.max_drive_power_w
+                    .map(|p| format!(", max_drive_power_kw = {}", p * 1e-3))
+                    .unwrap_or_default(),
+                reach * 3.6,
+                v.path.display()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Chassis pose for the vehicle standing at (x, y) on `road` at design ride height.
 pub fn start_pose(vehicle: &VehicleConfig, road: &dyn Road, x_m: f64) -> Pose {
     let zero = vehicle.urdf.zero_poses(Pose::identity());
@@ -397,6 +528,7 @@ impl Run {
     pub fn start(setup: &RunSetup) -> Result<Self, VehicleError> {
         let s = &setup.scenario;
         let v = &setup.vehicle;
+        check_program_fits_vehicle(s, v)?;
         guard::check_step_stability(v, &setup.dampers, s.dt_s)?;
         let pose = start_pose(v, &setup.road, 0.0);
         let mut world = VehicleWorld::new(v.clone(), setup.dampers.clone(), pose, s.dt_s);
@@ -549,9 +681,10 @@ impl Run {
                 self.controller.update(target, speed, dt)
             };
             let n_driven = v.driven.len().max(1) as f64;
+            let max_torque = v.drive_torque_limit_nm(speed);
             for (i, c) in v.corners.iter().enumerate() {
                 if torque > 0.0 && v.driven.contains(&c.id) {
-                    inputs[i].drive_torque_nm = torque.min(v.max_drive_torque_nm) / n_driven
+                    inputs[i].drive_torque_nm = torque.min(max_torque) / n_driven
                         * drive_limit_factor(self.rim_speed_m_s[i], target);
                 } else if torque < 0.0 {
                     let share = if c.id.is_front() {

@@ -371,6 +371,51 @@ fn unknown_set_key(e: &ScenarioError, overrides: &[String], path: &Path) -> Opti
     })
 }
 
+/// A `--set` whose value has the wrong type for its key (a string where a number goes):
+/// the flag and the key named, not the table the parser was in. The culprit is the first
+/// override after which the scenario no longer deserializes with a type error.
+fn mistyped_set_value(
+    e: &ScenarioError,
+    base: &toml::Table,
+    overrides: &[String],
+) -> Option<ScenarioError> {
+    let ScenarioError::Parse { message, .. } = e else {
+        return None;
+    };
+    if !message.contains("invalid type") {
+        return None;
+    }
+    let type_error = |t: &toml::Table| -> Option<String> {
+        match t.clone().try_into::<RawScenario>() {
+            Err(e) if e.to_string().contains("invalid type") => Some(e.to_string()),
+            _ => None,
+        }
+    };
+    if type_error(base).is_some() {
+        return None;
+    }
+    let mut t = base.clone();
+    for o in overrides {
+        let (k, v) = o.split_once('=')?;
+        apply_override(&mut t, k.trim(), v.trim()).ok()?;
+        if let Some(m) = type_error(&t) {
+            let what = m
+                .lines()
+                .next()
+                .unwrap_or("")
+                .split("invalid type: ")
+                .nth(1)
+                .unwrap_or("")
+                .to_string();
+            return Some(ScenarioError::Flag {
+                flag: format!("--set {o}"),
+                message: format!("key `{}`: invalid type: {what}", k.trim()),
+            });
+        }
+    }
+    None
+}
+
 /// Set a dotted `key` in a TOML table to `value`: one TOML value (number, boolean, quoted
 /// string, array, inline table) with nothing after it, or a bare word of letters, digits and
 /// `_ . / : + -` taken as a string (`--set road=../roads/flat.toml`).
@@ -424,6 +469,7 @@ impl Scenario {
         };
         let mut table: toml::Table =
             toml::from_str(&text).map_err(|e| perr(e.to_string().trim_end().into()))?;
+        let base = table.clone();
         for o in overrides {
             let (k, v) = o
                 .split_once('=')
@@ -432,7 +478,11 @@ impl Scenario {
                 .map_err(|e| perr(format!("--set `{o}`: {e}")))?;
         }
         let raw: RawScenario = crate::input::deserialize_table(path, table)
-            .map_err(|e| unknown_set_key(&e, overrides, path).unwrap_or(e))?;
+            .map_err(|e| {
+                unknown_set_key(&e, overrides, path)
+                    .or_else(|| mistyped_set_value(&e, &base, overrides))
+                    .unwrap_or(e)
+            })?;
         let bad = |key: &str, value: f64, reason: &str| ScenarioError::Invalid {
             path: path.to_path_buf(),
             key: key.into(),

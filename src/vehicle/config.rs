@@ -71,6 +71,8 @@ struct RawVehicle {
     #[serde(default)]
     max_drive_torque_nm: f64,
     #[serde(default)]
+    max_drive_power_kw: Option<f64>,
+    #[serde(default)]
     max_brake_torque_nm: f64,
     #[serde(default = "half")]
     brake_front_share: f64,
@@ -90,6 +92,26 @@ struct RawVehicle {
     kinematics: RawKinematics,
     #[serde(default)]
     load_cases: BTreeMap<String, RawLoadCase>,
+    #[serde(default)]
+    aero: Option<RawAero>,
+}
+
+/// `[aero]`: drag and axle lift ([`crate::aero`]).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAero {
+    drag_coefficient: f64,
+    frontal_area_m2: f64,
+    #[serde(default)]
+    lift_coefficient_front: f64,
+    #[serde(default)]
+    lift_coefficient_rear: f64,
+    #[serde(default = "air_density")]
+    air_density_kg_m3: f64,
+}
+
+fn air_density() -> f64 {
+    crate::aero::AIR_DENSITY_20C_KG_M3
 }
 
 /// A load case: payload items (occupants, luggage) added to the chassis.
@@ -412,6 +434,11 @@ pub struct VehicleConfig {
     pub driven: Vec<CornerId>,
     /// Largest total drive torque, N·m.
     pub max_drive_torque_nm: f64,
+    /// Largest total drive power at the wheels, W (`max_drive_power_kw`), if given: above
+    /// the speed where `max_drive_torque_nm` reaches it, the drive torque falls as P/ω (an
+    /// engine's power limit through its gears); without it the torque limit holds at any
+    /// speed.
+    pub max_drive_power_w: Option<f64>,
     /// Largest total brake torque, N·m.
     pub max_brake_torque_nm: f64,
     /// Front share of brake torque.
@@ -443,6 +470,8 @@ pub struct VehicleConfig {
     pub load_cases: Vec<LoadCase>,
     /// The load case applied to this configuration, if any.
     pub applied_load_case: Option<String>,
+    /// Aerodynamic drag and lift (`[aero]`), if given: none without it.
+    pub aero: Option<crate::aero::Aero>,
 }
 
 impl CornerConfig {
@@ -954,6 +983,46 @@ impl VehicleConfig {
                 "a design piston position within 100 mm of the groove centre",
             )?;
         }
+        let aero = match &raw.aero {
+            None => None,
+            Some(a) => Some(crate::aero::Aero {
+                drag_coefficient: range(
+                    "aero.drag_coefficient",
+                    a.drag_coefficient,
+                    0.1,
+                    1.5,
+                    "road vehicles: streamlined cars about 0.2, passenger cars 0.25 to 0.4, trucks and open-wheel racing cars up to about 1.2",
+                )?,
+                frontal_area_m2: range(
+                    "aero.frontal_area_m2",
+                    a.frontal_area_m2,
+                    0.3,
+                    12.0,
+                    "frontal areas of road vehicles: motorcycles about 0.5 m², cars 1.8 to 3, trucks up to about 10",
+                )?,
+                lift_coefficient_front: range(
+                    "aero.lift_coefficient_front",
+                    a.lift_coefficient_front,
+                    -3.0,
+                    1.0,
+                    "axle lift coefficients: passenger cars about -0.1 to 0.3, racing cars' downforce to about -3",
+                )?,
+                lift_coefficient_rear: range(
+                    "aero.lift_coefficient_rear",
+                    a.lift_coefficient_rear,
+                    -3.0,
+                    1.0,
+                    "axle lift coefficients: passenger cars about -0.1 to 0.3, racing cars' downforce to about -3",
+                )?,
+                air_density_kg_m3: range(
+                    "aero.air_density_kg_m3",
+                    a.air_density_kg_m3,
+                    0.5,
+                    1.6,
+                    "air from about 5 km altitude (0.7) to -40 °C at sea level (1.5); 1.204 at 20 °C",
+                )?,
+            }),
+        };
         let mut load_cases = Vec::new();
         for (name, lc) in &raw.load_cases {
             let mut items = Vec::new();
@@ -992,6 +1061,7 @@ impl VehicleConfig {
         let mut cfg = Self {
             load_cases,
             applied_load_case: None,
+            aero,
             path: path.to_path_buf(),
             name: raw.name,
             description: raw.description,
@@ -1001,6 +1071,19 @@ impl VehicleConfig {
             steering_ratio: pos("steering_ratio", raw.steering_ratio)?,
             driven,
             max_drive_torque_nm: nonneg("max_drive_torque_nm", raw.max_drive_torque_nm)?,
+            max_drive_power_w: match raw.max_drive_power_kw {
+                Some(p) => Some(
+                    crate::input::check_range(
+                        path,
+                        "max_drive_power_kw",
+                        p,
+                        1.0,
+                        2000.0,
+                        "power at the wheels of road vehicles, kW",
+                    )? * 1e3,
+                ),
+                None => None,
+            },
             max_brake_torque_nm: nonneg("max_brake_torque_nm", raw.max_brake_torque_nm)?,
             brake_front_share: share,
             width_m: pos("width_m", raw.width_m)?,
@@ -1465,6 +1548,24 @@ impl VehicleConfig {
             .find(|j| j.name == corner.suspension_joint)
             .expect("suspension joint validated at load")
             .child
+    }
+
+    /// The total drive torque the powertrain gives at forward speed `speed_m_s`, N·m:
+    /// `max_drive_torque_nm`, less where `max_drive_power_kw` limits it to P·R/v (R the
+    /// driven wheels' radius).
+    pub fn drive_torque_limit_nm(&self, speed_m_s: f64) -> f64 {
+        let r = self
+            .corners
+            .iter()
+            .filter(|c| self.driven.contains(&c.id))
+            .map(|c| c.tire.unloaded_radius_m)
+            .fold(0.0, f64::max);
+        match self.max_drive_power_w {
+            Some(p) if r > 0.0 => self
+                .max_drive_torque_nm
+                .min(p * r / speed_m_s.abs().max(1e-3)),
+            _ => self.max_drive_torque_nm,
+        }
     }
 
     /// Does the chassis hang on a guide joint from a fixed root (quarter car)?

@@ -20,6 +20,8 @@
 //!    and rebound stop ([`super::stops`]), equal and opposite between chassis and carrier
 //!    along the joint axis;
 //! 3. `anti_roll_bars`: forces from the left–right travel difference of each axle;
+//!    then `aerodynamics`: drag and axle lift on the chassis ([`crate::aero`], from the
+//!    vehicle's `[aero]`);
 //! 4. `tyre_contact`: the wheel centre and the ground under it (a pure function of the road
 //!    and the wheel position, [`crate::contact`]);
 //! 5. `tyre_and_wheel`: radial deflection, slips, the tyre forces on the carrier, the wheel
@@ -615,6 +617,7 @@ impl VehicleWorld {
         };
         let travel_speed = (travel - self.prev_travel_m.replace(travel).unwrap_or(travel)) / dt;
         let speed = self.world.bodies[self.chassis].linvel().length() + travel_speed.abs();
+        self.aerodynamics(travel_speed);
         self.damper_heat(&mut corners, speed, dt);
         for (ci, co) in corners.iter_mut().enumerate() {
             let (center, contact) = self.tyre_contact(ci, ground);
@@ -794,6 +797,44 @@ impl VehicleWorld {
             } else {
                 None
             };
+        }
+    }
+
+    /// Stage 3a: aerodynamic drag and axle lift ([`crate::aero`]) on the chassis, at the air
+    /// speed of its horizontal velocity (no wind; plus `travel_speed_m_s` along x for a
+    /// guided model, whose road moves under it): drag at the chassis' centre of mass
+    /// against that velocity (as Chrono's `ChChassis::SetAerodynamicDrag`), each axle's
+    /// lift along the chassis' up axis at the mean position of the axle's wheel carriers,
+    /// so that it takes exactly that force off the axle's tyres in a steady state.
+    fn aerodynamics(&mut self, travel_speed_m_s: f64) {
+        let Some(aero) = self.config.aero else {
+            return;
+        };
+        let bodies = &mut self.world.bodies;
+        let v = bodies[self.chassis].linvel() + DVec3::X * travel_speed_m_s;
+        let v_air = DVec3::new(v.x, v.y, 0.0);
+        let speed = v_air.length();
+        if speed <= 0.0 {
+            return;
+        }
+        let f = aero.forces(speed);
+        let up = *bodies[self.chassis].rotation() * DVec3::Z;
+        let axle = |front: bool| {
+            let pts: Vec<DVec3> = self
+                .corners
+                .iter()
+                .filter(|c| c.id.is_front() == front)
+                .map(|c| bodies[c.suspension.body2].translation())
+                .collect();
+            (!pts.is_empty()).then(|| pts.iter().copied().sum::<DVec3>() / pts.len() as f64)
+        };
+        let (pf, pr) = (axle(true), axle(false));
+        let ch = &mut bodies[self.chassis];
+        ch.add_force(-v_air / speed * f.drag_n, true);
+        for (p, lift) in [(pf, f.lift_front_n), (pr, f.lift_rear_n)] {
+            if let Some(p) = p {
+                ch.add_force_at_point(up * lift, p, true);
+            }
         }
     }
 
