@@ -87,11 +87,24 @@ fn for_each_sample(
                     )
                 })
         };
-        f(row, num(it, &a.time_column)?, num(ix, &a.column)?)?;
+        let x = num(ix, &a.column)?;
+        if x.abs() > MAX_ACCELERATION_M_S2 {
+            anyhow::bail!(
+                "{}: row {} column `{}`: {x} m/s² is beyond any vehicle measurement (at most {MAX_ACCELERATION_M_S2} m/s², 1000 g, in magnitude; check the unit)",
+                a.input.display(),
+                row + 2,
+                a.column
+            );
+        }
+        f(row, num(it, &a.time_column)?, x)?;
         row += 1;
     }
     Ok(row)
 }
+
+/// Largest acceleration magnitude a comfort input may hold, m/s² (1000 g: shocks in crash
+/// tests; ride data stay below a few g).
+const MAX_ACCELERATION_M_S2: f64 = 1e4;
 
 pub fn run(c: &MetricsCommand) -> anyhow::Result<()> {
     let MetricsCommand::Comfort(a) = c;

@@ -73,6 +73,19 @@ pub fn run(a: &ShimArgs) -> anyhow::Result<()> {
     if !a.pressure_mpa.is_finite() {
         anyhow::bail!("--pressure-mpa {}: not a finite number", a.pressure_mpa);
     }
+    // Physical ranges of a damper's shims (the JSON would otherwise carry 1e-300 mm plates
+    // and nulls for overflowed deflections).
+    for (flag, v, lo, hi, why) in [
+        ("--thickness-mm", a.thickness_mm, 0.01, 10.0, "shims are about 0.05 to 1 mm thick, stacks a few mm"),
+        ("--inner-radius-mm", a.inner_radius_mm, 0.5, 200.0, "damper shims have radii of a few mm to about 50 mm"),
+        ("--outer-radius-mm", a.outer_radius_mm, 0.5, 200.0, "damper shims have radii of a few mm to about 50 mm"),
+        ("--youngs-modulus-gpa", a.youngs_modulus_gpa, 1.0, 1000.0, "plastics about 2 GPa, spring steel 206 GPa"),
+        ("--pressure-mpa", a.pressure_mpa.abs(), 0.0, 100.0, "damper pressures reach a few tens of MPa (its magnitude)"),
+    ] {
+        if !(lo..=hi).contains(&v) {
+            anyhow::bail!("{flag} {v}: must lie in [{lo}, {hi}] ({why})");
+        }
+    }
     let plate = AnnularPlate {
         inner_radius_m: a.inner_radius_mm * 1e-3,
         outer_radius_m: a.outer_radius_mm * 1e-3,
@@ -106,6 +119,17 @@ pub fn run(a: &ShimArgs) -> anyhow::Result<()> {
         max_radial_stress_pa: (s.max_radial_stress_per_pa() * q).abs(),
         profile,
     };
+    // Kirchhoff plate theory is a small-deflection theory: beyond about the thickness the
+    // plate carries load as a membrane and the linear answer is wrong (a 0.2 mm shim does
+    // not deflect 1e5 mm).
+    if report.outer_deflection_m > report.thickness_m {
+        anyhow::bail!(
+            "--pressure-mpa {}: the outer edge would deflect {:.4} mm, more than the {} mm thickness: the linear (small-deflection) plate theory of this model holds for deflections below the thickness; lower the pressure or thicken the shim",
+            a.pressure_mpa,
+            report.outer_deflection_m * 1e3,
+            a.thickness_mm
+        );
+    }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {

@@ -425,9 +425,18 @@ fn open_half_span_mm(cfg: &VehicleConfig) -> String {
         })
 }
 
+/// Smallest post amplitude of the rig, mm.
+const RIG_MIN_AMPLITUDE_MM: f64 = 0.1;
+
 pub fn rig_cmd(a: &RigArgs) -> anyhow::Result<()> {
     check_positive("--frequencies-hz", &a.frequencies_hz)?;
     check_positive("--amplitude-mm", &[a.amplitude_mm])?;
+    if a.amplitude_mm < RIG_MIN_AMPLITUDE_MM {
+        anyhow::bail!(
+            "--amplitude-mm {}: below {RIG_MIN_AMPLITUDE_MM} mm the response is the solver's residual over the amplitude, not a gain (rigs excite 0.5 to 10 mm)",
+            a.amplitude_mm
+        );
+    }
     let cfg = VehicleConfig::load(&vehicle_path(&a.vehicle))?;
     let exc = if a.corner == "all" {
         RigExcitation::All
@@ -488,6 +497,25 @@ pub fn rig_cmd(a: &RigArgs) -> anyhow::Result<()> {
         a.amplitude_mm * 1e-3,
         rig_dt_s,
     )?;
+    // A gain is linear only while the tyre stays on its post: the dynamic load's amplitude
+    // must stay below the static load, or the tyre leaves the post each cycle.
+    let statics = crate::sim::statics::settle_statics(&cfg, spec.as_ref(), 3.0)?;
+    let static_n = statics
+        .corners
+        .values()
+        .map(|c| c.static_load_n)
+        .fold(f64::INFINITY, f64::min);
+    if let Some(p) = pts
+        .iter()
+        .find(|p| p.tire_load_gain_n_per_m * a.amplitude_mm * 1e-3 >= static_n)
+    {
+        anyhow::bail!(
+            "--amplitude-mm {}: at {} Hz the dynamic tyre load's amplitude is {:.0} N, at least the static load {static_n:.0} N: the tyre leaves the post and the response is not linear; lower the amplitude (nothing written)",
+            a.amplitude_mm,
+            p.frequency_hz,
+            p.tire_load_gain_n_per_m * a.amplitude_mm * 1e-3
+        );
+    }
     let out = out_dir;
     let path = out.join("rig.csv");
     write_csv(

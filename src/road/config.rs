@@ -302,6 +302,7 @@ pub fn parse_road(text: &str, path: &Path) -> Result<RoadModel, RoadError> {
             shape: o.shape,
         });
     }
+    check_obstacle_stack(path, &obstacles)?;
     let name = raw.name.unwrap_or_else(|| {
         path.file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -315,16 +316,94 @@ pub fn parse_road(text: &str, path: &Path) -> Result<RoadModel, RoadError> {
     })
 }
 
+/// Overlapping obstacles add up: their peak heights together (magnitudes; a step's holds
+/// from its start on) may not exceed [`super::MAX_OBSTACLE_HEIGHT_M`] where they overlap,
+/// or obstacles stacked one on another build the wall a single one may not be. A sweep
+/// over their extents in x (lateral extents are not separated: conservative).
+fn check_obstacle_stack(path: &Path, obstacles: &[Obstacle]) -> Result<(), RoadError> {
+    let mut events: Vec<(f64, bool, usize)> = Vec::with_capacity(2 * obstacles.len());
+    for (i, o) in obstacles.iter().enumerate() {
+        let len = o.shape.extent_and_peak_m().0;
+        events.push((o.start_m, true, i));
+        events.push((o.start_m + len, false, i));
+    }
+    // Ends before starts at the same x: obstacles that only touch do not stack.
+    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    // Finite obstacles by their peaks' magnitudes; steps by their signed heights (a step
+    // up and a later step down return to the road).
+    let (mut bumps, mut steps) = (0.0, 0.0);
+    let signed = |i: usize| match obstacles[i].shape {
+        ObstacleShape::Step { height_m, .. } => Some(height_m),
+        _ => None,
+    };
+    let mut active: Vec<usize> = Vec::new();
+    for (x, start, i) in events {
+        let h = obstacles[i].shape.extent_and_peak_m().1;
+        if start {
+            match signed(i) {
+                Some(s) => steps += s,
+                None => bumps += h,
+            }
+            active.push(i);
+            let sum = bumps + f64::abs(steps);
+            if sum > super::MAX_OBSTACLE_HEIGHT_M + 1e-12 {
+                let names: Vec<String> = active.iter().map(|k| format!("obstacles[{k}]")).collect();
+                return Err(invalid(
+                    path,
+                    &format!("obstacles[{i}].start_m"),
+                    x,
+                    &format!(
+                        "{} overlap here and reach {sum:.3} m together: stacked obstacles may reach at most {} m, as one may",
+                        names.join(", "),
+                        super::MAX_OBSTACLE_HEIGHT_M
+                    ),
+                ));
+            }
+        } else {
+            match signed(i) {
+                Some(s) => steps -= s,
+                None => bumps -= h,
+            }
+            active.retain(|k| *k != i);
+        }
+    }
+    Ok(())
+}
+
 fn surface(raw: RawSurface, path: &Path, depth: usize) -> Result<Surface, RoadError> {
     Ok(match raw {
         RawSurface::Flat {} => Surface::Flat,
         RawSurface::Sine {
             amplitude_m,
             wavelength_m,
-        } => Surface::Sine {
-            amplitude_m: finite(path, "surface.amplitude_m", amplitude_m)?,
-            wavelength_m: positive(path, "surface.wavelength_m", wavelength_m)?,
-        },
+        } => {
+            let amplitude_m = finite(path, "surface.amplitude_m", amplitude_m)?;
+            let wavelength_m = positive(path, "surface.wavelength_m", wavelength_m)?;
+            crate::input::check_range(
+                path,
+                "surface.amplitude_m",
+                amplitude_m.abs(),
+                0.0,
+                1.0,
+                "a road's undulation of up to 1 m amplitude (its magnitude); beyond it is terrain",
+            )?;
+            let slope = std::f64::consts::TAU * amplitude_m.abs() / wavelength_m;
+            if slope > super::MAX_ROAD_SLOPE {
+                return Err(invalid(
+                    path,
+                    "surface.amplitude_m",
+                    amplitude_m,
+                    &format!(
+                        "with wavelength_m = {wavelength_m} its steepest flank is {slope:.3} m/m (2π·amplitude/wavelength): at most {} (45°) on a road",
+                        super::MAX_ROAD_SLOPE
+                    ),
+                ));
+            }
+            Surface::Sine {
+                amplitude_m,
+                wavelength_m,
+            }
+        }
         RawSurface::Iso8608 {
             class,
             seed,
@@ -549,6 +628,19 @@ pub fn load_csv_profile(path: &Path, track_width_m: f64) -> Result<TrackProfile,
                 v[0],
                 "x_m must increase strictly",
             ));
+        }
+        for (j, z) in [(1, v[1]), (2, v[2])] {
+            if z.abs() > super::MAX_ROAD_HEIGHT_M {
+                return Err(invalid(
+                    path,
+                    &format!("row {} `{}`", row + 2, headers[cols[j]].trim()),
+                    z,
+                    &format!(
+                        "a road height of magnitude at most {} m (check the unit: metres)",
+                        super::MAX_ROAD_HEIGHT_M
+                    ),
+                ));
+            }
         }
         p.x_m.push(v[0]);
         p.z_left_m.push(v[1]);

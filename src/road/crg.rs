@@ -1563,6 +1563,7 @@ fn build(buf: &[u8], h: Header, e: &Err_) -> Result<CrgRoad, InputError> {
         None
     };
 
+    check_value_ranges(e, &rows.z, &ref_z, bank.as_ref())?;
     let margin = v[0].abs().max(v[nv - 1].abs()) + 2.0;
     let grid = SearchGrid::build(&px, &py, margin);
     let mut road = CrgRoad {
@@ -1593,6 +1594,64 @@ fn build(buf: &[u8], h: Header, e: &Err_) -> Result<CrgRoad, InputError> {
     let z0 = road.height_uv(u_first, 0.0);
     road.fallback_z = if z0.is_finite() { z0 } else { 0.0 };
     Ok(road)
+}
+
+/// Heights and banking in their physical ranges once decoded: grid values and the
+/// reference line's heights within [`super::MAX_ROAD_HEIGHT_M`], banking within
+/// [`super::MAX_ROAD_SLOPE`] (NaN grid values are missing data, handled elsewhere).
+fn check_value_ranges(
+    e: &Err_<'_>,
+    z: &[f32],
+    ref_z: &Profile,
+    bank: Option<&Profile>,
+) -> Result<(), InputError> {
+    let values = |p: &Profile| match p {
+        Profile::Const(c) => vec![*c],
+        Profile::PerRow(v) => v.clone(),
+    };
+    if let Some(bad) = z
+        .iter()
+        .map(|&x| f64::from(x))
+        .find(|x| x.is_finite() && x.abs() > super::MAX_ROAD_HEIGHT_M)
+        .or_else(|| z.iter().map(|&x| f64::from(x)).find(|x| x.is_infinite()))
+    {
+        return Err(e.invalid(
+            "grid value (long section height)".into(),
+            bad,
+            &format!(
+                "a road height of magnitude at most {} m",
+                super::MAX_ROAD_HEIGHT_M
+            ),
+        ));
+    }
+    if let Some(bad) = values(ref_z)
+        .into_iter()
+        .find(|x| x.is_infinite() || x.abs() > super::MAX_ROAD_HEIGHT_M)
+    {
+        return Err(e.invalid(
+            "reference line z (start z and slope)".into(),
+            bad,
+            &format!(
+                "a road height of magnitude at most {} m",
+                super::MAX_ROAD_HEIGHT_M
+            ),
+        ));
+    }
+    if let Some(b) = bank
+        && let Some(bad) = values(b)
+            .into_iter()
+            .find(|x| x.is_infinite() || x.abs() > super::MAX_ROAD_SLOPE)
+    {
+        return Err(e.invalid(
+            "reference line banking".into(),
+            bad,
+            &format!(
+                "a banking of magnitude at most {} m/m (45°)",
+                super::MAX_ROAD_SLOPE
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Decoded columns.

@@ -13,6 +13,19 @@ mod crg;
 mod iso8608;
 mod obstacle;
 
+/// Largest magnitude of a road height a file may give, m: roads lie within a few
+/// kilometres of sea level (the highest paved road is at about 5.8 km); a height of 1e6 m
+/// is a unit or format mistake, not a road (CSV profiles, OpenCRG grids and reference
+/// lines).
+pub const MAX_ROAD_HEIGHT_M: f64 = 1e4;
+
+/// Largest magnitude of a road's slope (a banking, a sine's steepest flank, a reference
+/// line's grade), m/m: 1 is 45°, beyond any road.
+pub const MAX_ROAD_SLOPE: f64 = 1.0;
+
+/// Largest height a stack of overlapping obstacles may reach together, m (as one obstacle).
+pub const MAX_OBSTACLE_HEIGHT_M: f64 = 0.5;
+
 pub use config::{RoadError, load_csv_profile, load_road, parse_road};
 pub use crg::CrgRoad;
 pub use iso8608::{Iso8608Class, Iso8608Surface, bessel_k1, isotropic_coherence};

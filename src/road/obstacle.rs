@@ -69,6 +69,28 @@ fn ramp(s: f64, w: f64) -> f64 {
     }
 }
 
+impl ObstacleShape {
+    /// Length along x from the start (infinite for a step, which holds its height after),
+    /// and the peak height's magnitude, m.
+    pub fn extent_and_peak_m(&self) -> (f64, f64) {
+        match *self {
+            Self::HalfSine { length_m, height_m } => (length_m, height_m.abs()),
+            Self::SpeedHump {
+                ramp_length_m,
+                plateau_length_m,
+                height_m,
+            } => (2.0 * ramp_length_m + plateau_length_m, height_m.abs()),
+            Self::Pothole {
+                length_m, depth_m, ..
+            } => (length_m, depth_m.abs()),
+            Self::Step { height_m, .. } => (f64::INFINITY, height_m.abs()),
+            Self::Cleat {
+                length_m, height_m, ..
+            } => (length_m, height_m.abs()),
+        }
+    }
+}
+
 impl Obstacle {
     /// Height added at (x, y), m.
     pub fn height_m(&self, x: f64, y: f64) -> f64 {

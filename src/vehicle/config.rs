@@ -1105,7 +1105,121 @@ impl VehicleConfig {
         cfg.kinematics_origin_m = cfg.hardpoint_origin()?;
         cfg.check_joint_limits()?;
         cfg.check_joint_axes()?;
+        cfg.check_static_loads()?;
         Ok(cfg)
+    }
+
+    /// The static state a run would start from must be possible (hand statics of the rigid
+    /// vehicle on level ground, before anything is built): the centre of mass inside the
+    /// wheelbase and the track (else the vehicle tips over at rest, and a run reports a
+    /// "rollover" at its first step), and each corner's static load between 5 % and twice
+    /// its tyre's nominal load (below, the tyre model is outside its data and the wheel
+    /// barely touches the road: a 5 kg sedan; above, beyond what the tyre data cover (MF
+    /// and TMeasy curves are given up to about 2 Fz0): a 5 t quarter car on a 4 kN tyre).
+    fn check_static_loads(&self) -> Result<(), VehicleError> {
+        let zero = self.urdf.zero_poses(Pose::identity());
+        let to_chassis = zero[&self.chassis_link].inverse();
+        let moving: Vec<(&String, &super::urdf::UrdfLink)> = self
+            .urdf
+            .links
+            .iter()
+            .filter(|(n, _)| !self.is_guided() || **n != self.urdf.root)
+            .collect();
+        let m: f64 = moving.iter().map(|(_, l)| l.mass_kg).sum();
+        let com = moving
+            .iter()
+            .map(|(n, l)| (to_chassis * zero[*n]).transform_point(l.com_m) * l.mass_kg)
+            .sum::<DVec3>()
+            / m.max(1e-9);
+        let case = self
+            .applied_load_case
+            .as_ref()
+            .map(|c| format!(" with load case `{c}`"))
+            .unwrap_or_default();
+        let bad = |key: String, value: String, reason: String| {
+            VehicleError::Input(InputError::Invalid {
+                path: self.path.clone(),
+                key,
+                value,
+                reason,
+            })
+        };
+        let pos: Vec<DVec3> = self
+            .corners
+            .iter()
+            .map(|c| (to_chassis * zero[self.carrier_link(c)]).translation)
+            .collect();
+        let weight = m * 9.81;
+        let mut loads = vec![weight / self.corners.len() as f64; self.corners.len()];
+        let axle = |front: bool| -> Vec<usize> {
+            (0..self.corners.len())
+                .filter(|i| self.corners[*i].id.is_front() == front)
+                .collect()
+        };
+        let (fr, rr) = (axle(true), axle(false));
+        if !self.is_guided() && !fr.is_empty() && !rr.is_empty() {
+            let mean_x = |ix: &[usize]| ix.iter().map(|i| pos[*i].x).sum::<f64>() / ix.len() as f64;
+            let (xf, xr) = (mean_x(&fr), mean_x(&rr));
+            let a = (com.x - xf.min(xr)) / (xf - xr).abs().max(1e-9);
+            let front_share = if xf >= xr { a } else { 1.0 - a };
+            if !(0.0..=1.0).contains(&front_share) {
+                return Err(bad(
+                    "centre of mass".into(),
+                    format!("x = {:.3} m (chassis frame)", com.x),
+                    format!(
+                        "the vehicle's centre of mass{case} lies {} the wheelbase (front axle at x = {xf:.3} m, rear at {xr:.3} m): it would tip onto its {} at rest; check the load case's cg_m and the URDF's masses",
+                        if front_share > 1.0 { "ahead of" } else { "behind" },
+                        if front_share > 1.0 { "nose" } else { "tail" }
+                    ),
+                ));
+            }
+            for (ix, share) in [(&fr, front_share), (&rr, 1.0 - front_share)] {
+                let axle_n = weight * share;
+                match ix.as_slice() {
+                    [i] => loads[*i] = axle_n,
+                    [i, j] => {
+                        let (yi, yj) = (pos[*i].y, pos[*j].y);
+                        let b = (com.y - yj) / (yi - yj);
+                        if !(0.0..=1.0).contains(&b) {
+                            return Err(bad(
+                                "centre of mass".into(),
+                                format!("y = {:.3} m (chassis frame)", com.y),
+                                format!(
+                                    "the vehicle's centre of mass{case} lies outside the track (wheels at y = {yi:.3} and {yj:.3} m): it would tip onto its side at rest; check the load case's cg_m and the URDF's masses"
+                                ),
+                            ));
+                        }
+                        loads[*i] = axle_n * b;
+                        loads[*j] = axle_n * (1.0 - b);
+                    }
+                    _ => {
+                        let n = ix.len() as f64;
+                        for i in ix.iter() {
+                            loads[*i] = axle_n / n;
+                        }
+                    }
+                }
+            }
+        }
+        for (c, w) in self.corners.iter().zip(&loads) {
+            let fz0 = c.tire.nominal_load_n;
+            if *w < 0.05 * fz0 || *w > 2.0 * fz0 {
+                return Err(bad(
+                    format!("corners.{}.tire", c.id.as_str()),
+                    format!("{w:.0} N static load"),
+                    format!(
+                        "the vehicle{case} ({m:.1} kg) puts {w:.0} N on this corner's tyre ({}), whose nominal load is {fz0:.0} N: a tyre at rest carries 5 % to 200 % of it (beyond, the tyre data do not reach{}); check the masses (kg) or choose a tyre for this load",
+                        c.tire_path.display(),
+                        if *w < 0.05 * fz0 {
+                            " and the wheel barely touches the road"
+                        } else {
+                            " and the tyre is crushed"
+                        }
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Each corner's joints against the corner's geometry, in the chassis frame (ISO 8855:
@@ -1303,6 +1417,7 @@ impl VehicleConfig {
             link.com_m = c;
         }
         out.applied_load_case = Some(name.to_string());
+        out.check_static_loads()?;
         Ok(out)
     }
 
