@@ -388,15 +388,29 @@ fn compare_scenario(
             .position(|o| crate::telemetry::run_key(&o.damper_name) == key)
         {
             if setups[j].damper_name == s.damper_name {
+                // Two files of one name in different directories are two dampers whose runs
+                // would share a name; two spellings of one file are one damper.
+                let same_file = |x: &str, y: &str| {
+                    let canon = |d: &str| std::fs::canonicalize(d.rsplit(':').next().unwrap_or(d)).ok();
+                    canon(x).is_some() && canon(x) == canon(y)
+                };
+                let (x, y) = (a.dampers[j].trim(), a.dampers[i].trim());
+                if x != y && Path::new(x.rsplit(':').next().unwrap_or(x)).exists() && !same_file(x, y) {
+                    anyhow::bail!(
+                        "--dampers: `{x}` and `{y}` are different files with one name (`{}`): runs are named by the file's stem (their table rows, plots and recording entries), so the two would be indistinguishable; rename or copy one",
+                        s.damper_name
+                    );
+                }
                 anyhow::bail!(
-                    "--dampers: `{}` and `{}` are the same damper ({}): the comparison would have two runs of one name",
-                    a.dampers[j],
-                    a.dampers[i],
+                    "--dampers: `{x}` and `{y}` are the same damper ({}): the comparison would have two runs of one name",
                     s.damper_name
                 );
             }
+            if !telemetry.wants_recording() {
+                continue;
+            }
             anyhow::bail!(
-                "--dampers: `{}` and `{}` differ only in characters a recording cannot hold apart (both are `{key}` there)",
+                "--dampers: `{}` and `{}` differ only in characters the recording asked for cannot hold apart (both are `{key}` in its entity paths); rename one, or run without a recording",
                 a.dampers[j],
                 a.dampers[i]
             );

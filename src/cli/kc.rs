@@ -99,8 +99,29 @@ pub fn run_cmd(a: &KcArgs) -> anyhow::Result<()> {
         };
         let radius = left_cfg.tire.unloaded_radius_m;
         let (l, r) = (geom.linkage(true), geom.linkage(false));
-        let sweep_l = l.sweep(travel, SWEEP_STEPS, radius)?;
-        let sweep_r = r.sweep(travel, SWEEP_STEPS, radius)?;
+        // A sweep past the linkage's reach names the axle, the travel asked for and how
+        // far the linkage does solve (in 1 mm steps from design).
+        let reach = |e: &dyn std::fmt::Display, lk: &crate::kinematics::Linkage| {
+            let pose = crate::kinematics::CarrierPose::default();
+            let mut far = [0.0f64; 2];
+            for (k, sign) in [1.0, -1.0].iter().enumerate() {
+                let mut s = 0.0;
+                while s < travel && lk.solve(sign * (s + 1e-3), &pose).is_ok() {
+                    s += 1e-3;
+                }
+                far[k] = s;
+            }
+            anyhow::anyhow!(
+                "{}: kinematics.{axle} ({} hardpoints) swept to ±{:.0} mm of wheel travel (--travel-mm): {e}; this linkage solves from {:.0} mm (rebound) to +{:.0} mm (bump): lower --travel-mm",
+                path.display(),
+                geom.kind(),
+                travel * 1e3,
+                -far[1] * 1e3,
+                far[0] * 1e3
+            )
+        };
+        let sweep_l = l.sweep(travel, SWEEP_STEPS, radius).map_err(|e| reach(&e, &l))?;
+        let sweep_r = r.sweep(travel, SWEEP_STEPS, radius).map_err(|e| reach(&e, &r))?;
         let mid = SWEEP_STEPS / 2;
         let (d_l, d_r) = (sweep_l[mid], sweep_r[mid]);
         let ground = d_l.wheel_center_m.z - radius;

@@ -895,9 +895,24 @@ pub fn run(
     let mut steps_run = 0;
     let mut max_joint_error = (String::new(), 0.0f64);
     let t0 = Instant::now();
+    // The speed program followed? A free vehicle's speed off its target by more than
+    // 10 % + 1 m/s for over 2 s while the program controls it (not coasting) is reported.
+    let mut off_since: Option<f64> = None;
+    let mut speed_missed: Option<(f64, f64, f64)> = None;
     for i in 0..n {
         steps_run += 1;
         let s = r.step(setup)?;
+        if !setup.vehicle.is_guided() && !setup.scenario.speed.coasting(s.time_s) {
+            let (v, target) = (s.velocity_body_m_s[0], s.target_speed_m_s);
+            if (v - target).abs() > 0.1 * target.abs() + 1.0 {
+                let since = *off_since.get_or_insert(s.time_s);
+                if s.time_s - since > 2.0 && speed_missed.is_none() {
+                    speed_missed = Some((s.time_s, v, target));
+                }
+            } else {
+                off_since = None;
+            }
+        }
         let (joint, err) = guard.check(&s, &r.world)?;
         if err > max_joint_error.1 {
             max_joint_error = (joint, err);
@@ -937,6 +952,21 @@ pub fn run(
     let wall = t0.elapsed().as_secs_f64();
     if let Some(b) = bar {
         b.finish_and_clear();
+    }
+    if let Some((t, v, target)) = speed_missed {
+        eprintln!(
+            "warning: {} with {}: the speed program was not followed: at t = {t:.2} s the vehicle ran at {:.1} km/h against the program's {:.1} km/h for more than 2 s (drive or brakes at their limits, or the tyres' grip; max_drive_torque_nm = {}){}",
+            setup.scenario.name,
+            setup.damper_name,
+            v * 3.6,
+            target * 3.6,
+            setup.vehicle.max_drive_torque_nm,
+            setup
+                .vehicle
+                .max_drive_power_w
+                .map(|p| format!(", max_drive_power_kw = {}", p * 1e-3))
+                .unwrap_or_default()
+        );
     }
     for o in observers.iter_mut() {
         o.observe_final(&setup.road)?;

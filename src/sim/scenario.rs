@@ -846,6 +846,23 @@ impl Scenario {
             }
         };
         let dir = path.parent().unwrap_or(Path::new("."));
+        for (key, v) in [("vehicle", &raw.vehicle), ("road", &raw.road)] {
+            if v.trim().is_empty() {
+                return Err(ScenarioError::Invalid {
+                    path: path.to_path_buf(),
+                    key: key.into(),
+                    value: format!("{v:?}"),
+                    reason: format!(
+                        "an empty path: name the {key} file, relative to this scenario (e.g. {})",
+                        if key == "vehicle" {
+                            "\"../vehicles/compact_sedan/vehicle.toml\""
+                        } else {
+                            "\"../roads/flat.toml\""
+                        }
+                    ),
+                });
+            }
+        }
         Ok(Self {
             path: path.to_path_buf(),
             name: raw.name.unwrap_or_else(|| {
