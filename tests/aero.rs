@@ -21,7 +21,10 @@ fn sedan_text() -> String {
 /// The sedan with its `[aero]` table's values replaced.
 fn sedan_with(cd: f64, clf: f64, clr: f64) -> VehicleConfig {
     let text = sedan_text();
-    let start = text.find("\n[aero]\n").expect("the sedan ships an [aero] table") + 1;
+    let start = text
+        .find("\n[aero]\n")
+        .expect("the sedan ships an [aero] table")
+        + 1;
     let end = start + text[start..].find("\n\n").unwrap();
     let aero = format!(
         "[aero]\ndrag_coefficient = {cd}\nfrontal_area_m2 = 2.2\nlift_coefficient_front = {clf}\nlift_coefficient_rear = {clr}\nair_density_kg_m3 = 1.204"

@@ -544,3 +544,91 @@ fn fuzz_set_overrides() {
         .unwrap();
     eprintln!("fuzz --set: {} cases ran", n.get());
 }
+
+// ---------------------------------------------------------------------------------------
+// Issue 25 §3 (nothing silently ignored): structural mutations of kind-switched tables.
+// Kept apart from the numeric/line mutations above.
+
+/// A key of another kind inserted into a table whose kind takes none (`[steering] kind =
+/// "none"`, `[surface] kind = "flat"`): every such file must be refused with an error
+/// naming the key, never loaded with the key ignored.
+#[test]
+fn fuzz_keys_given_to_a_kind_that_takes_none() {
+    let tree = Tree::new();
+    // (file, the table as written, keys other kinds of that table take)
+    let cases: [(&str, &str, &[&str]); 2] = [
+        (
+            "roads/bump.toml",
+            "[surface]\nkind = \"flat\"\n",
+            &[
+                "class",
+                "seed",
+                "amplitude_m",
+                "wavelength_m",
+                "file",
+                "track_width_m",
+                "length_m",
+            ],
+        ),
+        (
+            "scenarios/quarter_car_bump.toml",
+            "[steering]\nkind = \"none\"\n",
+            &[
+                "angle_deg",
+                "rate_deg_s",
+                "start_s",
+                "amplitude_deg",
+                "frequency_hz",
+                "path",
+            ],
+        ),
+    ];
+    let values = ["1.0", "3", "\"C\"", "0.0", "-2.5", "\"x.csv\""];
+    let mut runner = TestRunner::new(Config {
+        cases: 32,
+        failure_persistence: None,
+        rng_seed: seed(),
+        ..Config::default()
+    });
+    let strategy = (0usize..cases.len(), any::<usize>(), 0usize..values.len());
+    let tried = std::cell::Cell::new(0);
+    let result = runner.run(&strategy, |(c, k, v)| {
+        let (rel, table, keys) = cases[c];
+        let key = keys[k % keys.len()];
+        let path = tree.path(rel);
+        let original = std::fs::read_to_string(common::root().join(rel)).unwrap();
+        let base = if original.contains(table) {
+            original.clone()
+        } else {
+            format!("{original}\n{table}")
+        };
+        let text = base.replacen(table, &format!("{table}{key} = {}\n", values[v]), 1);
+        std::fs::write(&path, &text).unwrap();
+        let loaded = if rel.starts_with("roads/") {
+            load_road(&path).map(|_| ()).map_err(|e| format!("{e:#}"))
+        } else {
+            Scenario::load(&path, &[])
+                .map(|_| ())
+                .map_err(|e| format!("{e:#}"))
+        };
+        std::fs::write(&path, &original).unwrap();
+        tried.set(tried.get() + 1);
+        match loaded {
+            Ok(()) => Err(TestCaseError::fail(format!(
+                "{rel}: `{key}` in `{}` was accepted (silently ignored)",
+                table.lines().next().unwrap_or("")
+            ))),
+            Err(e) if e.contains(key) => Ok(()),
+            Err(e) => Err(TestCaseError::fail(format!(
+                "{rel}: `{key}` refused without naming it: {e}"
+            ))),
+        }
+    });
+    eprintln!(
+        "fuzz keys given to a kind that takes none: {} cases",
+        tried.get()
+    );
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+}

@@ -13,7 +13,10 @@ fn refused(args: &[&str]) -> String {
     let o = vsasim(args);
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(!o.status.success(), "vsasim {args:?} succeeded:\n{err}");
-    assert!(!err.contains("panicked"), "vsasim {args:?} panicked:\n{err}");
+    assert!(
+        !err.contains("panicked"),
+        "vsasim {args:?} panicked:\n{err}"
+    );
     err
 }
 
@@ -170,10 +173,7 @@ fn a_suspension_axis_against_the_corners_geometry_is_refused() {
         )
     });
     let e = refused(&["vehicle", "info", s(&v.join("quarter_car/vehicle.toml"))]);
-    assert!(
-        e.contains("fl_suspension") && e.contains("vertical"),
-        "{e}"
-    );
+    assert!(e.contains("fl_suspension") && e.contains("vertical"), "{e}");
 }
 
 #[test]
@@ -193,7 +193,10 @@ fn a_steering_program_on_the_quarter_car_is_refused() {
         "--out",
         s(&out.path().join("o")),
     ]);
-    assert!(e.contains("cannot steer") && e.contains("quarter_car"), "{e}");
+    assert!(
+        e.contains("cannot steer") && e.contains("quarter_car"),
+        "{e}"
+    );
     assert!(!out.path().join("o/metrics.json").exists());
 }
 
@@ -214,7 +217,10 @@ fn impossible_static_states_are_refused() {
     )
     .unwrap();
     let e = refused(&["run", s(&sc), "--out", s(&d.path().join("o"))]);
-    assert!(e.contains("centre of mass") && e.contains("ahead of"), "{e}");
+    assert!(
+        e.contains("centre of mass") && e.contains("ahead of"),
+        "{e}"
+    );
     // A 5 t quarter car on a 4 kN tyre.
     let (_d, v) = vehicles_with("quarter_car/quarter_car.urdf", |t| {
         t.replace("<mass value=\"362.5\"/>", "<mass value=\"5000\"/>")
@@ -244,10 +250,7 @@ fn impossible_static_states_are_refused() {
 #[test]
 fn a_speed_program_the_drive_cannot_hold_is_refused() {
     let (d, v) = vehicles_with("compact_sedan/vehicle.toml", |t| {
-        t.replace(
-            "max_drive_torque_nm = 3500.0",
-            "max_drive_torque_nm = 0.0",
-        )
+        t.replace("max_drive_torque_nm = 3500.0", "max_drive_torque_nm = 0.0")
     });
     let sc = d.path().join("s.toml");
     std::fs::write(
@@ -323,11 +326,7 @@ fn road_heights_without_a_physical_range_are_refused() {
         "--out",
         s(&d.path().join("o2")),
     ]);
-    assert!(
-        o.status.success(),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 #[test]
@@ -352,7 +351,11 @@ fn shim_comfort_and_rig_values_without_a_physical_range_are_refused() {
     let csv = d.path().join("a.csv");
     let mut t = String::from("time_s,a\n");
     for i in 0..1000 {
-        t += &format!("{},{}\n", f64::from(i) * 0.001, if i == 500 { 1e200 } else { 0.1 });
+        t += &format!(
+            "{},{}\n",
+            f64::from(i) * 0.001,
+            if i == 500 { 1e200 } else { 0.1 }
+        );
     }
     std::fs::write(&csv, t).unwrap();
     let e = refused(&[
@@ -376,7 +379,10 @@ fn shim_comfort_and_rig_values_without_a_physical_range_are_refused() {
         "--out",
         s(&d.path().join("rig")),
     ]);
-    assert!(e.contains("--amplitude-mm") && e.contains("residual"), "{e}");
+    assert!(
+        e.contains("--amplitude-mm") && e.contains("residual"),
+        "{e}"
+    );
 }
 
 #[test]

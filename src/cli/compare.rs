@@ -391,11 +391,15 @@ fn compare_scenario(
                 // Two files of one name in different directories are two dampers whose runs
                 // would share a name; two spellings of one file are one damper.
                 let same_file = |x: &str, y: &str| {
-                    let canon = |d: &str| std::fs::canonicalize(d.rsplit(':').next().unwrap_or(d)).ok();
+                    let canon =
+                        |d: &str| std::fs::canonicalize(d.rsplit(':').next().unwrap_or(d)).ok();
                     canon(x).is_some() && canon(x) == canon(y)
                 };
                 let (x, y) = (a.dampers[j].trim(), a.dampers[i].trim());
-                if x != y && Path::new(x.rsplit(':').next().unwrap_or(x)).exists() && !same_file(x, y) {
+                if x != y
+                    && Path::new(x.rsplit(':').next().unwrap_or(x)).exists()
+                    && !same_file(x, y)
+                {
                     anyhow::bail!(
                         "--dampers: `{x}` and `{y}` are different files with one name (`{}`): runs are named by the file's stem (their table rows, plots and recording entries), so the two would be indistinguishable; rename or copy one",
                         s.damper_name

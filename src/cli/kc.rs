@@ -120,8 +120,12 @@ pub fn run_cmd(a: &KcArgs) -> anyhow::Result<()> {
                 far[0] * 1e3
             )
         };
-        let sweep_l = l.sweep(travel, SWEEP_STEPS, radius).map_err(|e| reach(&e, &l))?;
-        let sweep_r = r.sweep(travel, SWEEP_STEPS, radius).map_err(|e| reach(&e, &r))?;
+        let sweep_l = l
+            .sweep(travel, SWEEP_STEPS, radius)
+            .map_err(|e| reach(&e, &l))?;
+        let sweep_r = r
+            .sweep(travel, SWEEP_STEPS, radius)
+            .map_err(|e| reach(&e, &r))?;
         let mid = SWEEP_STEPS / 2;
         let (d_l, d_r) = (sweep_l[mid], sweep_r[mid]);
         let ground = d_l.wheel_center_m.z - radius;

@@ -76,11 +76,41 @@ pub fn run(a: &ShimArgs) -> anyhow::Result<()> {
     // Physical ranges of a damper's shims (the JSON would otherwise carry 1e-300 mm plates
     // and nulls for overflowed deflections).
     for (flag, v, lo, hi, why) in [
-        ("--thickness-mm", a.thickness_mm, 0.01, 10.0, "shims are about 0.05 to 1 mm thick, stacks a few mm"),
-        ("--inner-radius-mm", a.inner_radius_mm, 0.5, 200.0, "damper shims have radii of a few mm to about 50 mm"),
-        ("--outer-radius-mm", a.outer_radius_mm, 0.5, 200.0, "damper shims have radii of a few mm to about 50 mm"),
-        ("--youngs-modulus-gpa", a.youngs_modulus_gpa, 1.0, 1000.0, "plastics about 2 GPa, spring steel 206 GPa"),
-        ("--pressure-mpa", a.pressure_mpa.abs(), 0.0, 100.0, "damper pressures reach a few tens of MPa (its magnitude)"),
+        (
+            "--thickness-mm",
+            a.thickness_mm,
+            0.01,
+            10.0,
+            "shims are about 0.05 to 1 mm thick, stacks a few mm",
+        ),
+        (
+            "--inner-radius-mm",
+            a.inner_radius_mm,
+            0.5,
+            200.0,
+            "damper shims have radii of a few mm to about 50 mm",
+        ),
+        (
+            "--outer-radius-mm",
+            a.outer_radius_mm,
+            0.5,
+            200.0,
+            "damper shims have radii of a few mm to about 50 mm",
+        ),
+        (
+            "--youngs-modulus-gpa",
+            a.youngs_modulus_gpa,
+            1.0,
+            1000.0,
+            "plastics about 2 GPa, spring steel 206 GPa",
+        ),
+        (
+            "--pressure-mpa",
+            a.pressure_mpa.abs(),
+            0.0,
+            100.0,
+            "damper pressures reach a few tens of MPa (its magnitude)",
+        ),
     ] {
         if !(lo..=hi).contains(&v) {
             anyhow::bail!("{flag} {v}: must lie in [{lo}, {hi}] ({why})");

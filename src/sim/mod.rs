@@ -287,10 +287,7 @@ pub fn check_program_fits_vehicle(s: &Scenario, v: &VehicleConfig) -> Result<(),
             reason,
         })
     };
-    let steers = !matches!(
-        s.steering,
-        SteeringSpec::Open(SteeringProgram::None)
-    );
+    let steers = !matches!(s.steering, SteeringSpec::Open(SteeringProgram::None));
     if steers {
         let why = if v.is_guided() {
             Some("is guided along the road (a quarter car): it cannot steer")

@@ -477,12 +477,11 @@ impl Scenario {
             apply_override(&mut table, k.trim(), v.trim())
                 .map_err(|e| perr(format!("--set `{o}`: {e}")))?;
         }
-        let raw: RawScenario = crate::input::deserialize_table(path, table)
-            .map_err(|e| {
-                unknown_set_key(&e, overrides, path)
-                    .or_else(|| mistyped_set_value(&e, &base, overrides))
-                    .unwrap_or(e)
-            })?;
+        let raw: RawScenario = crate::input::deserialize_table(path, table).map_err(|e| {
+            unknown_set_key(&e, overrides, path)
+                .or_else(|| mistyped_set_value(&e, &base, overrides))
+                .unwrap_or(e)
+        })?;
         let bad = |key: &str, value: f64, reason: &str| ScenarioError::Invalid {
             path: path.to_path_buf(),
             key: key.into(),

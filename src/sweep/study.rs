@@ -127,8 +127,13 @@ enum RawScenarioRef {
 enum RawDesign {
     /// Every combination (an empty struct variant: a unit one would ignore keys given to it).
     FullFactorial {},
-    LatinHypercube { samples: usize, seed: u64 },
-    List { cases: Vec<toml::Table> },
+    LatinHypercube {
+        samples: usize,
+        seed: u64,
+    },
+    List {
+        cases: Vec<toml::Table>,
+    },
 }
 
 #[derive(Debug, Deserialize)]

@@ -1168,7 +1168,11 @@ impl VehicleConfig {
                     format!("x = {:.3} m (chassis frame)", com.x),
                     format!(
                         "the vehicle's centre of mass{case} lies {} the wheelbase (front axle at x = {xf:.3} m, rear at {xr:.3} m): it would tip onto its {} at rest; check the load case's cg_m and the URDF's masses",
-                        if front_share > 1.0 { "ahead of" } else { "behind" },
+                        if front_share > 1.0 {
+                            "ahead of"
+                        } else {
+                            "behind"
+                        },
                         if front_share > 1.0 { "nose" } else { "tail" }
                     ),
                 ));
@@ -1238,7 +1242,13 @@ impl VehicleConfig {
                 (j, chassis_rot.inverse() * (frame.rotation * j.axis))
             })
         };
-        let deg = |a: DVec3, b: DVec3| a.normalize().dot(b.normalize()).clamp(-1.0, 1.0).acos().to_degrees();
+        let deg = |a: DVec3, b: DVec3| {
+            a.normalize()
+                .dot(b.normalize())
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees()
+        };
         let bad = |j: &super::urdf::UrdfJoint, what: &str, a: DVec3, reason: String| {
             VehicleError::Input(InputError::BadElement {
                 path: self.urdf.path.clone(),
