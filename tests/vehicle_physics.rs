@@ -223,7 +223,11 @@ fn low_lateral_acceleration_yaw_gain_matches_the_bicycle_model() {
     )
     .unwrap();
     sc.csv_rate_hz = 10.0;
-    let setup = RunSetup::load(sc, None).unwrap();
+    let mut setup = RunSetup::load(sc, None).unwrap();
+    // The bicycle model has no longitudinal forces: without drag there is no drive force
+    // at the rear tyres to hold the speed (with the sedan's [aero], 100 N at 54 km/h, the
+    // yaw rate is 0.9 % lower: combined slip and the drag's pitch moment).
+    setup.vehicle.aero = None;
     let r = run(&setup, &mut [], false).unwrap();
     let last = r.record.samples().last().unwrap();
     let cfg = &setup.vehicle;
