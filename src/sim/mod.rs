@@ -285,6 +285,134 @@ impl RunSetup {
     }
 }
 
+/// A scenario's programs against what its vehicle can do, before anything is built: a
+/// steering program needs a free vehicle with a steered corner (a guided quarter car
+/// cannot steer, and would run straight and report); a speed the drive must hold needs
+/// the tractive force for the tyres' rolling resistance and the drag at that speed
+/// (`max_drive_torque_nm` at the driven wheels' radius), or the run would end far below
+/// its program and still report.
+pub fn check_program_fits_vehicle(s: &Scenario, v: &VehicleConfig) -> Result<(), VehicleError> {
+    let invalid = |key: &str, value: String, reason: String| {
+        VehicleError::Input(crate::input::InputError::Invalid {
+            path: s.path.clone(),
+            key: key.into(),
+            value,
+            reason,
+        })
+    };
+    let steers = !matches!(s.steering, SteeringSpec::Open(SteeringProgram::None));
+    if steers {
+        let why = if v.is_guided() {
+            Some("is guided along the road (a quarter car): it cannot steer")
+        } else if v.corners.iter().all(|c| c.steering_joint.is_none()) {
+            Some("has no steered corner (no steering_joint)")
+        } else {
+            None
+        };
+        if let Some(why) = why {
+            return Err(invalid(
+                "steering.kind",
+                "(a [steering] program)".into(),
+                format!(
+                    "vehicle `{}` ({}) {why}; remove the [steering] table or run a vehicle that steers",
+                    v.name,
+                    v.path.display()
+                ),
+            ));
+        }
+    }
+    if v.is_guided() {
+        return Ok(());
+    }
+    // The speed the drive must hold: the program's highest, unless it coasts from (almost)
+    // the start.
+    let (key, held_m_s) = match s.speed {
+        crate::driver::SpeedProgram::Hold { speed_kph } => ("speed.speed_kph", speed_kph / 3.6),
+        crate::driver::SpeedProgram::Coast {
+            speed_kph,
+            release_s,
+        } if release_s > 0.5 => ("speed.speed_kph", speed_kph / 3.6),
+        crate::driver::SpeedProgram::Coast { .. } => return Ok(()),
+        crate::driver::SpeedProgram::Ramp {
+            from_kph, to_kph, ..
+        } => (
+            if to_kph >= from_kph {
+                "speed.to_kph"
+            } else {
+                "speed.from_kph"
+            },
+            from_kph.max(to_kph) / 3.6,
+        ),
+    };
+    if held_m_s <= 0.0 {
+        return Ok(());
+    }
+    let m = v.total_mass_kg();
+    let crr = v
+        .corners
+        .iter()
+        .map(|c| c.tire.rolling_resistance_coefficient)
+        .sum::<f64>()
+        / v.corners.len() as f64;
+    let rolling_n = crr * m * 9.81;
+    let radius_m = v
+        .corners
+        .iter()
+        .filter(|c| v.driven.contains(&c.id))
+        .map(|c| c.tire.unloaded_radius_m)
+        .fold(0.0, f64::max);
+    let drive_n = if v.driven.is_empty() || radius_m <= 0.0 {
+        0.0
+    } else {
+        v.drive_torque_limit_nm(held_m_s) / radius_m
+    };
+    let drag_n = v.aero.map_or(0.0, |a| a.forces(held_m_s).drag_n);
+    if drive_n < rolling_n + drag_n {
+        // The highest speed the drive holds: bisect drive force = resistance.
+        let excess = |u: f64| {
+            let d = if drive_n > 0.0 {
+                v.drive_torque_limit_nm(u) / radius_m
+            } else {
+                0.0
+            };
+            d - rolling_n - v.aero.map_or(0.0, |a| a.forces(u).drag_n)
+        };
+        let (mut lo, mut hi) = (0.0, held_m_s);
+        if excess(0.0) < 0.0 {
+            hi = 0.0;
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if excess(mid) >= 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let reach = lo;
+        return Err(invalid(
+            key,
+            format!("{:.1} km/h", held_m_s * 3.6),
+            format!(
+                "vehicle `{}` cannot hold this speed: its drive gives {drive_n:.0} N there (max_drive_torque_nm = {} N·m{}{}), against {rolling_n:.0} N of rolling resistance and {drag_n:.0} N of drag there; it holds at most {:.1} km/h on the level ({})",
+                v.name,
+                v.max_drive_torque_nm,
+                if v.driven.is_empty() {
+                    ", no driven_wheels".to_string()
+                } else {
+                    format!(" at the driven wheels' {radius_m:.3} m radius")
+                },
+                v.max_drive_power_w
+                    .map(|p| format!(", max_drive_power_kw = {}", p * 1e-3))
+                    .unwrap_or_default(),
+                reach * 3.6,
+                v.path.display()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Chassis pose for the vehicle standing at (x, y) on `road` at design ride height.
 pub fn start_pose(vehicle: &VehicleConfig, road: &dyn Road, x_m: f64) -> Pose {
     let zero = vehicle.urdf.zero_poses(Pose::identity());
@@ -410,6 +538,7 @@ impl Run {
     pub fn start(setup: &RunSetup) -> Result<Self, VehicleError> {
         let s = &setup.scenario;
         let v = &setup.vehicle;
+        check_program_fits_vehicle(s, v)?;
         guard::check_step_stability(v, &setup.dampers, s.dt_s)?;
         let pose = start_pose(v, &setup.road, 0.0);
         let mut world = VehicleWorld::new(v.clone(), setup.dampers.clone(), pose, s.dt_s);
@@ -562,9 +691,10 @@ impl Run {
                 self.controller.update(target, speed, dt)
             };
             let n_driven = v.driven.len().max(1) as f64;
+            let max_torque = v.drive_torque_limit_nm(speed);
             for (i, c) in v.corners.iter().enumerate() {
                 if torque > 0.0 && v.driven.contains(&c.id) {
-                    inputs[i].drive_torque_nm = torque.min(v.max_drive_torque_nm) / n_driven
+                    inputs[i].drive_torque_nm = torque.min(max_torque) / n_driven
                         * drive_limit_factor(self.rim_speed_m_s[i], target);
                 } else if torque < 0.0 {
                     let share = if c.id.is_front() {
@@ -780,9 +910,24 @@ pub fn run(
     let mut steps_run = 0;
     let mut max_joint_error = (String::new(), 0.0f64);
     let t0 = Instant::now();
+    // The speed program followed? A free vehicle's speed off its target by more than
+    // 10 % + 1 m/s for over 2 s while the program controls it (not coasting) is reported.
+    let mut off_since: Option<f64> = None;
+    let mut speed_missed: Option<(f64, f64, f64)> = None;
     for i in 0..n {
         steps_run += 1;
         let s = r.step(setup)?;
+        if !setup.vehicle.is_guided() && !setup.scenario.speed.coasting(s.time_s) {
+            let (v, target) = (s.velocity_body_m_s[0], s.target_speed_m_s);
+            if (v - target).abs() > 0.1 * target.abs() + 1.0 {
+                let since = *off_since.get_or_insert(s.time_s);
+                if s.time_s - since > 2.0 && speed_missed.is_none() {
+                    speed_missed = Some((s.time_s, v, target));
+                }
+            } else {
+                off_since = None;
+            }
+        }
         let (joint, err) = guard.check(&s, &r.world)?;
         if err > max_joint_error.1 {
             max_joint_error = (joint, err);
@@ -836,6 +981,21 @@ pub fn run(
     let wall = t0.elapsed().as_secs_f64();
     if let Some(b) = bar {
         b.finish_and_clear();
+    }
+    if let Some((t, v, target)) = speed_missed {
+        eprintln!(
+            "warning: {} with {}: the speed program was not followed: at t = {t:.2} s the vehicle ran at {:.1} km/h against the program's {:.1} km/h for more than 2 s (drive or brakes at their limits, or the tyres' grip; max_drive_torque_nm = {}){}",
+            setup.scenario.name,
+            setup.damper_name,
+            v * 3.6,
+            target * 3.6,
+            setup.vehicle.max_drive_torque_nm,
+            setup
+                .vehicle
+                .max_drive_power_w
+                .map(|p| format!(", max_drive_power_kw = {}", p * 1e-3))
+                .unwrap_or_default()
+        );
     }
     for o in observers.iter_mut() {
         o.observe_final(&setup.road)?;

@@ -71,6 +71,8 @@ struct RawVehicle {
     #[serde(default)]
     max_drive_torque_nm: f64,
     #[serde(default)]
+    max_drive_power_kw: Option<f64>,
+    #[serde(default)]
     max_brake_torque_nm: f64,
     #[serde(default = "half")]
     brake_front_share: f64,
@@ -90,6 +92,26 @@ struct RawVehicle {
     kinematics: RawKinematics,
     #[serde(default)]
     load_cases: BTreeMap<String, RawLoadCase>,
+    #[serde(default)]
+    aero: Option<RawAero>,
+}
+
+/// `[aero]`: drag and axle lift ([`crate::aero`]).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAero {
+    drag_coefficient: f64,
+    frontal_area_m2: f64,
+    #[serde(default)]
+    lift_coefficient_front: f64,
+    #[serde(default)]
+    lift_coefficient_rear: f64,
+    #[serde(default = "air_density")]
+    air_density_kg_m3: f64,
+}
+
+fn air_density() -> f64 {
+    crate::aero::AIR_DENSITY_20C_KG_M3
 }
 
 /// A load case: payload items (occupants, luggage) added to the chassis.
@@ -412,6 +434,11 @@ pub struct VehicleConfig {
     pub driven: Vec<CornerId>,
     /// Largest total drive torque, N·m.
     pub max_drive_torque_nm: f64,
+    /// Largest total drive power at the wheels, W (`max_drive_power_kw`), if given: above
+    /// the speed where `max_drive_torque_nm` reaches it, the drive torque falls as P/ω (an
+    /// engine's power limit through its gears); without it the torque limit holds at any
+    /// speed.
+    pub max_drive_power_w: Option<f64>,
     /// Largest total brake torque, N·m.
     pub max_brake_torque_nm: f64,
     /// Front share of brake torque.
@@ -443,6 +470,8 @@ pub struct VehicleConfig {
     pub load_cases: Vec<LoadCase>,
     /// The load case applied to this configuration, if any.
     pub applied_load_case: Option<String>,
+    /// Aerodynamic drag and lift (`[aero]`), if given: none without it.
+    pub aero: Option<crate::aero::Aero>,
 }
 
 impl CornerConfig {
@@ -954,6 +983,46 @@ impl VehicleConfig {
                 "a design piston position within 100 mm of the groove centre",
             )?;
         }
+        let aero = match &raw.aero {
+            None => None,
+            Some(a) => Some(crate::aero::Aero {
+                drag_coefficient: range(
+                    "aero.drag_coefficient",
+                    a.drag_coefficient,
+                    0.1,
+                    1.5,
+                    "road vehicles: streamlined cars about 0.2, passenger cars 0.25 to 0.4, trucks and open-wheel racing cars up to about 1.2",
+                )?,
+                frontal_area_m2: range(
+                    "aero.frontal_area_m2",
+                    a.frontal_area_m2,
+                    0.3,
+                    12.0,
+                    "frontal areas of road vehicles: motorcycles about 0.5 m², cars 1.8 to 3, trucks up to about 10",
+                )?,
+                lift_coefficient_front: range(
+                    "aero.lift_coefficient_front",
+                    a.lift_coefficient_front,
+                    -3.0,
+                    1.0,
+                    "axle lift coefficients: passenger cars about -0.1 to 0.3, racing cars' downforce to about -3",
+                )?,
+                lift_coefficient_rear: range(
+                    "aero.lift_coefficient_rear",
+                    a.lift_coefficient_rear,
+                    -3.0,
+                    1.0,
+                    "axle lift coefficients: passenger cars about -0.1 to 0.3, racing cars' downforce to about -3",
+                )?,
+                air_density_kg_m3: range(
+                    "aero.air_density_kg_m3",
+                    a.air_density_kg_m3,
+                    0.5,
+                    1.6,
+                    "air from about 5 km altitude (0.7) to -40 °C at sea level (1.5); 1.204 at 20 °C",
+                )?,
+            }),
+        };
         let mut load_cases = Vec::new();
         for (name, lc) in &raw.load_cases {
             let mut items = Vec::new();
@@ -992,6 +1061,7 @@ impl VehicleConfig {
         let mut cfg = Self {
             load_cases,
             applied_load_case: None,
+            aero,
             path: path.to_path_buf(),
             name: raw.name,
             description: raw.description,
@@ -1001,6 +1071,19 @@ impl VehicleConfig {
             steering_ratio: pos("steering_ratio", raw.steering_ratio)?,
             driven,
             max_drive_torque_nm: nonneg("max_drive_torque_nm", raw.max_drive_torque_nm)?,
+            max_drive_power_w: match raw.max_drive_power_kw {
+                Some(p) => Some(
+                    crate::input::check_range(
+                        path,
+                        "max_drive_power_kw",
+                        p,
+                        1.0,
+                        2000.0,
+                        "power at the wheels of road vehicles, kW",
+                    )? * 1e3,
+                ),
+                None => None,
+            },
             max_brake_torque_nm: nonneg("max_brake_torque_nm", raw.max_brake_torque_nm)?,
             brake_front_share: share,
             width_m: pos("width_m", raw.width_m)?,
@@ -1021,7 +1104,234 @@ impl VehicleConfig {
         cfg.check_structure()?;
         cfg.kinematics_origin_m = cfg.hardpoint_origin()?;
         cfg.check_joint_limits()?;
+        cfg.check_joint_axes()?;
+        cfg.check_static_loads()?;
         Ok(cfg)
+    }
+
+    /// The static state a run would start from must be possible (hand statics of the rigid
+    /// vehicle on level ground, before anything is built): the centre of mass inside the
+    /// wheelbase and the track (else the vehicle tips over at rest, and a run reports a
+    /// "rollover" at its first step), and each corner's static load between 5 % and twice
+    /// its tyre's nominal load (below, the tyre model is outside its data and the wheel
+    /// barely touches the road: a 5 kg sedan; above, beyond what the tyre data cover (MF
+    /// and TMeasy curves are given up to about 2 Fz0): a 5 t quarter car on a 4 kN tyre).
+    fn check_static_loads(&self) -> Result<(), VehicleError> {
+        let zero = self.urdf.zero_poses(Pose::identity());
+        let to_chassis = zero[&self.chassis_link].inverse();
+        let moving: Vec<(&String, &super::urdf::UrdfLink)> = self
+            .urdf
+            .links
+            .iter()
+            .filter(|(n, _)| !self.is_guided() || **n != self.urdf.root)
+            .collect();
+        let m: f64 = moving.iter().map(|(_, l)| l.mass_kg).sum();
+        let com = moving
+            .iter()
+            .map(|(n, l)| (to_chassis * zero[*n]).transform_point(l.com_m) * l.mass_kg)
+            .sum::<DVec3>()
+            / m.max(1e-9);
+        let case = self
+            .applied_load_case
+            .as_ref()
+            .map(|c| format!(" with load case `{c}`"))
+            .unwrap_or_default();
+        let bad = |key: String, value: String, reason: String| {
+            VehicleError::Input(InputError::Invalid {
+                path: self.path.clone(),
+                key,
+                value,
+                reason,
+            })
+        };
+        let pos: Vec<DVec3> = self
+            .corners
+            .iter()
+            .map(|c| (to_chassis * zero[self.carrier_link(c)]).translation)
+            .collect();
+        let weight = m * 9.81;
+        let mut loads = vec![weight / self.corners.len() as f64; self.corners.len()];
+        let axle = |front: bool| -> Vec<usize> {
+            (0..self.corners.len())
+                .filter(|i| self.corners[*i].id.is_front() == front)
+                .collect()
+        };
+        let (fr, rr) = (axle(true), axle(false));
+        if !self.is_guided() && !fr.is_empty() && !rr.is_empty() {
+            let mean_x = |ix: &[usize]| ix.iter().map(|i| pos[*i].x).sum::<f64>() / ix.len() as f64;
+            let (xf, xr) = (mean_x(&fr), mean_x(&rr));
+            let a = (com.x - xf.min(xr)) / (xf - xr).abs().max(1e-9);
+            let front_share = if xf >= xr { a } else { 1.0 - a };
+            if !(0.0..=1.0).contains(&front_share) {
+                return Err(bad(
+                    "centre of mass".into(),
+                    format!("x = {:.3} m (chassis frame)", com.x),
+                    format!(
+                        "the vehicle's centre of mass{case} lies {} the wheelbase (front axle at x = {xf:.3} m, rear at {xr:.3} m): it would tip onto its {} at rest; check the load case's cg_m and the URDF's masses",
+                        if front_share > 1.0 {
+                            "ahead of"
+                        } else {
+                            "behind"
+                        },
+                        if front_share > 1.0 { "nose" } else { "tail" }
+                    ),
+                ));
+            }
+            for (ix, share) in [(&fr, front_share), (&rr, 1.0 - front_share)] {
+                let axle_n = weight * share;
+                match ix.as_slice() {
+                    [i] => loads[*i] = axle_n,
+                    [i, j] => {
+                        let (yi, yj) = (pos[*i].y, pos[*j].y);
+                        let b = (com.y - yj) / (yi - yj);
+                        if !(0.0..=1.0).contains(&b) {
+                            return Err(bad(
+                                "centre of mass".into(),
+                                format!("y = {:.3} m (chassis frame)", com.y),
+                                format!(
+                                    "the vehicle's centre of mass{case} lies outside the track (wheels at y = {yi:.3} and {yj:.3} m): it would tip onto its side at rest; check the load case's cg_m and the URDF's masses"
+                                ),
+                            ));
+                        }
+                        loads[*i] = axle_n * b;
+                        loads[*j] = axle_n * (1.0 - b);
+                    }
+                    _ => {
+                        let n = ix.len() as f64;
+                        for i in ix.iter() {
+                            loads[*i] = axle_n / n;
+                        }
+                    }
+                }
+            }
+        }
+        for (c, w) in self.corners.iter().zip(&loads) {
+            let fz0 = c.tire.nominal_load_n;
+            if *w < 0.05 * fz0 || *w > 2.0 * fz0 {
+                return Err(bad(
+                    format!("corners.{}.tire", c.id.as_str()),
+                    format!("{w:.0} N static load"),
+                    format!(
+                        "the vehicle{case} ({m:.1} kg) puts {w:.0} N on this corner's tyre ({}), whose nominal load is {fz0:.0} N: a tyre at rest carries 5 % to 200 % of it (beyond, the tyre data do not reach{}); check the masses (kg) or choose a tyre for this load",
+                        c.tire_path.display(),
+                        if *w < 0.05 * fz0 {
+                            " and the wheel barely touches the road"
+                        } else {
+                            " and the tyre is crushed"
+                        }
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Each corner's joints against the corner's geometry, in the chassis frame (ISO 8855:
+    /// x forward, y left, z up): a slider's suspension axis within 30° of vertical and
+    /// pointing up (its travel is the wheel's bump travel); a corner that follows its
+    /// hardpoints slides along their design wheel path instead, and its URDF axis must
+    /// agree with that path within 30°; a steering axis (kingpin) within 30° of vertical;
+    /// a wheel's spin axle within 30° of the lateral axis. A revolute wheel joint is
+    /// refused: the wheel spins without limit in this model, so its limits would be lost.
+    fn check_joint_axes(&self) -> Result<(), VehicleError> {
+        let zero = self.urdf.zero_poses(Pose::identity());
+        let chassis_rot = zero[&self.chassis_link].rotation;
+        let axis_of = |name: &str| {
+            self.urdf.joints.iter().find(|j| j.name == name).map(|j| {
+                let frame = zero[&j.parent] * j.origin;
+                (j, chassis_rot.inverse() * (frame.rotation * j.axis))
+            })
+        };
+        let deg = |a: DVec3, b: DVec3| {
+            a.normalize()
+                .dot(b.normalize())
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees()
+        };
+        let bad = |j: &super::urdf::UrdfJoint, what: &str, a: DVec3, reason: String| {
+            VehicleError::Input(InputError::BadElement {
+                path: self.urdf.path.clone(),
+                element: format!("joint `{}` {what}", j.name),
+                value: format!("[{:.3}, {:.3}, {:.3}] in the chassis frame", a.x, a.y, a.z),
+                reason,
+            })
+        };
+        for c in &self.corners {
+            let id = c.id.as_str();
+            if let Some((j, a)) = axis_of(&c.suspension_joint) {
+                match &c.travel_table {
+                    None => {
+                        let off = deg(a, DVec3::Z);
+                        if off > 30.0 {
+                            return Err(bad(
+                                j,
+                                "axis",
+                                a,
+                                format!(
+                                    "corner {id}'s suspension slides {off:.0}° from the chassis' vertical (z up): a slider corner's axis is its bump travel and must lie within 30° of +z (a reversed axis turns bump into rebound)"
+                                ),
+                            ));
+                        }
+                    }
+                    Some(t) => {
+                        let r = t.design().wheel_center_rate;
+                        let path = DVec3::new(r.x, r.y, r.z);
+                        let off = deg(a, path);
+                        if off > 30.0 {
+                            return Err(bad(
+                                j,
+                                "axis",
+                                a,
+                                format!(
+                                    "corner {id} follows its hardpoints, whose design wheel path is [{:.3}, {:.3}, {:.3}]: the joint's axis is {off:.0}° from it (at most 30°; the simulation slides the carrier along the hardpoints' path)",
+                                    path.x / path.length(),
+                                    path.y / path.length(),
+                                    path.z / path.length()
+                                ),
+                            ));
+                        }
+                    }
+                }
+            }
+            if let Some((j, a)) = c.steering_joint.as_deref().and_then(axis_of) {
+                let off = deg(a, DVec3::Z).min(deg(-a, DVec3::Z));
+                if off > 30.0 {
+                    return Err(bad(
+                        j,
+                        "axis",
+                        a,
+                        format!(
+                            "corner {id}'s steering axis is {off:.0}° from the chassis' vertical: a kingpin axis lies within 30° of it (inclination and caster are about 5–15°)"
+                        ),
+                    ));
+                }
+            }
+            if let Some((j, a)) = c.wheel_joint.as_deref().and_then(axis_of) {
+                let off = deg(a, DVec3::Y).min(deg(-a, DVec3::Y));
+                if off > 30.0 {
+                    return Err(bad(
+                        j,
+                        "axis",
+                        a,
+                        format!(
+                            "corner {id}'s wheel spins about an axle {off:.0}° from the chassis' lateral axis (y): a wheel's axle lies within 30° of it (camber and toe are a few degrees)"
+                        ),
+                    ));
+                }
+                if let (UrdfJointKind::Revolute, Some((lo, hi))) = (j.kind, j.limits) {
+                    return Err(bad(
+                        j,
+                        "type",
+                        a,
+                        format!(
+                            "corner {id}'s wheel joint is revolute with limits {lo} to {hi} rad, but a wheel spins without limit in this model (the limits would be ignored): make it `continuous`"
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The suspension joints' URDF limits must lie beyond the stops' solid points: a limit
@@ -1117,6 +1427,7 @@ impl VehicleConfig {
             link.com_m = c;
         }
         out.applied_load_case = Some(name.to_string());
+        out.check_static_loads()?;
         Ok(out)
     }
 
@@ -1362,6 +1673,24 @@ impl VehicleConfig {
             .find(|j| j.name == corner.suspension_joint)
             .expect("suspension joint validated at load")
             .child
+    }
+
+    /// The total drive torque the powertrain gives at forward speed `speed_m_s`, N·m:
+    /// `max_drive_torque_nm`, less where `max_drive_power_kw` limits it to P·R/v (R the
+    /// driven wheels' radius).
+    pub fn drive_torque_limit_nm(&self, speed_m_s: f64) -> f64 {
+        let r = self
+            .corners
+            .iter()
+            .filter(|c| self.driven.contains(&c.id))
+            .map(|c| c.tire.unloaded_radius_m)
+            .fold(0.0, f64::max);
+        match self.max_drive_power_w {
+            Some(p) if r > 0.0 => self
+                .max_drive_torque_nm
+                .min(p * r / speed_m_s.abs().max(1e-3)),
+            _ => self.max_drive_torque_nm,
+        }
     }
 
     /// Does the chassis hang on a guide joint from a fixed root (quarter car)?
