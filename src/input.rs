@@ -58,13 +58,252 @@ pub enum InputError {
     },
 }
 
-/// Read a whole text file (at most [`MAX_INPUT_FILE_BYTES`]), naming it if that fails.
+/// Read a whole text file (at most [`MAX_INPUT_FILE_BYTES`], see [`read_bytes`]), naming
+/// it if that fails.
 pub fn read_text(path: &std::path::Path) -> Result<String, InputError> {
-    check_size(path)?;
-    std::fs::read_to_string(path).map_err(|cause| InputError::Io {
+    let bytes = read_bytes(path)?;
+    String::from_utf8(bytes).map_err(|e| InputError::Parse {
+        path: path.to_path_buf(),
+        message: format!(
+            "not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ),
+    })
+}
+
+/// Read a whole input file of at most [`MAX_INPUT_FILE_BYTES`]: the one reader every
+/// loader goes through (see [`read_bytes_limited`]).
+pub fn read_bytes(path: &std::path::Path) -> Result<Vec<u8>, InputError> {
+    read_bytes_limited(path, MAX_INPUT_FILE_BYTES)
+}
+
+/// Read a whole input file of at most `limit` bytes. Only a regular file is read (after
+/// symbolic links): a directory, FIFO, socket or device (`/dev/zero`, a terminal) is
+/// refused before anything is read, and the check is made on the opened file, which is
+/// opened without blocking so that a FIFO put in its place cannot hang the open. The read
+/// itself stops after `limit + 1` bytes, so a file whose size is not what its metadata
+/// says (a growing file, `/proc`) cannot take more memory than that either.
+pub fn read_bytes_limited(path: &std::path::Path, limit: u64) -> Result<Vec<u8>, InputError> {
+    use std::io::Read;
+    let f = open_regular(path, limit)?;
+    let mut bytes = Vec::new();
+    f.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|cause| InputError::Io {
+            path: path.to_path_buf(),
+            cause,
+        })?;
+    if bytes.len() as u64 > limit {
+        return Err(too_large(path, format!("more than {limit} bytes"), limit));
+    }
+    Ok(bytes)
+}
+
+/// Open an input file for streaming, e.g. a CSV read row by row: the checks of
+/// [`read_bytes_limited`], and a reader that fails (an I/O error naming the limit) once
+/// more than `limit` bytes are read, or a line is longer than [`MAX_INPUT_LINE_BYTES`]
+/// (so that a row reader's buffer stays bounded too).
+pub fn open_stream(path: &std::path::Path, limit: u64) -> Result<BoundedReader, InputError> {
+    Ok(BoundedReader {
+        inner: open_regular(path, limit)?,
+        left: limit,
+        line: 0,
+        path: path.to_path_buf(),
+    })
+}
+
+/// Longest line a streamed input may have, bytes (1 MiB: a CSV row of a few hundred
+/// columns is a few kB).
+pub const MAX_INPUT_LINE_BYTES: usize = 1 << 20;
+
+/// The reader of [`open_stream`].
+#[derive(Debug)]
+pub struct BoundedReader {
+    inner: std::fs::File,
+    left: u64,
+    line: usize,
+    path: std::path::PathBuf,
+}
+
+impl std::io::Read for BoundedReader {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        // One byte beyond the limit is read to tell "exactly the limit" from "more".
+        let want = buf
+            .len()
+            .min(usize::try_from(self.left + 1).unwrap_or(usize::MAX));
+        let n = self.inner.read(&mut buf[..want])?;
+        if n as u64 > self.left {
+            return Err(std::io::Error::other(format!(
+                "{}: more than the {} bytes an input file of this kind may have",
+                self.path.display(),
+                self.left
+            )));
+        }
+        self.left -= n as u64;
+        for &b in &buf[..n] {
+            if b == b'\n' {
+                self.line = 0;
+            } else {
+                self.line += 1;
+                if self.line > MAX_INPUT_LINE_BYTES {
+                    return Err(std::io::Error::other(format!(
+                        "{}: a line longer than {} bytes (not a text table?)",
+                        self.path.display(),
+                        MAX_INPUT_LINE_BYTES
+                    )));
+                }
+            }
+        }
+        Ok(n)
+    }
+}
+
+fn too_large(path: &std::path::Path, value: String, limit: u64) -> InputError {
+    InputError::BadElement {
+        path: path.to_path_buf(),
+        element: "file size".into(),
+        value,
+        reason: format!(
+            "larger than the {} an input file of this kind may have (a road or table of this size is a mistake, or needs to be split into sections)",
+            if limit % (1 << 20) == 0 {
+                format!("{} MiB", limit >> 20)
+            } else {
+                format!("{limit} bytes")
+            }
+        ),
+    }
+}
+
+/// What a file that is neither regular nor a directory is, for an error.
+pub fn special_file_kind(t: &std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO (named pipe)";
+        } else if t.is_char_device() || t.is_block_device() {
+            return "a device";
+        } else if t.is_socket() {
+            return "a socket";
+        }
+    }
+    let _ = t;
+    "not a regular file"
+}
+
+/// Open `path` for reading if it is a regular file of at most `limit` bytes.
+fn open_regular(path: &std::path::Path, limit: u64) -> Result<std::fs::File, InputError> {
+    let not_regular = |m: &std::fs::Metadata| {
+        let t = m.file_type();
+        let what = if t.is_dir() {
+            "a directory"
+        } else {
+            special_file_kind(&t)
+        };
+        InputError::BadElement {
+            path: path.to_path_buf(),
+            element: "file".into(),
+            value: what.into(),
+            reason: "an input must be a regular file (its size is checked before it is read)"
+                .into(),
+        }
+    };
+    let io = |cause| InputError::Io {
         path: path.to_path_buf(),
         cause,
-    })
+    };
+    // Checked before opening (opening a device can have effects) and again on the opened
+    // file (it may have been replaced in between).
+    let m = std::fs::metadata(path).map_err(io)?;
+    if !m.is_file() {
+        return Err(not_regular(&m));
+    }
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(rustix::fs::OFlags::NONBLOCK.bits() as i32);
+    }
+    let f = options.open(path).map_err(io)?;
+    let m = f.metadata().map_err(io)?;
+    if !m.is_file() {
+        return Err(not_regular(&m));
+    }
+    if m.len() > limit {
+        return Err(too_large(path, format!("{} bytes", m.len()), limit));
+    }
+    Ok(f)
+}
+
+/// Deepest nesting of elements (XML) or tables and arrays (TOML) an input may have: the
+/// deepest file vsasim reads nests 5 levels (a URDF's robot → link → visual → geometry →
+/// mesh); parsers recurse, so a deeper file could overflow the stack.
+pub const MAX_NESTING_DEPTH: usize = 64;
+
+/// Refuse XML nested deeper than [`MAX_NESTING_DEPTH`] before it is parsed (the XML
+/// parser recurses per element). Counts start and end tags, skipping comments, CDATA,
+/// processing instructions, declarations and quoted attribute values.
+pub fn check_xml_depth(path: &std::path::Path, text: &str) -> Result<(), InputError> {
+    let b = text.as_bytes();
+    let (mut i, mut depth, mut line) = (0usize, 0usize, 1usize);
+    let skip_to = |from: usize, end: &str| {
+        text[from..]
+            .find(end)
+            .map_or(b.len(), |k| from + k + end.len())
+    };
+    while i < b.len() {
+        match b[i] {
+            b'\n' => {
+                line += 1;
+                i += 1;
+            }
+            b'<' => {
+                let rest = &text[i..];
+                let next = if rest.starts_with("<!--") {
+                    skip_to(i + 4, "-->")
+                } else if rest.starts_with("<![CDATA[") {
+                    skip_to(i + 9, "]]>")
+                } else if rest.starts_with("<?") {
+                    skip_to(i + 2, "?>")
+                } else if rest.starts_with("<!") {
+                    skip_to(i + 2, ">")
+                } else if rest.starts_with("</") {
+                    depth = depth.saturating_sub(1);
+                    skip_to(i + 2, ">")
+                } else {
+                    // A start tag: to its `>` outside quotes; `/>` closes it at once.
+                    let mut j = i + 1;
+                    let mut quote = None;
+                    while j < b.len() {
+                        match (quote, b[j]) {
+                            (None, q @ (b'"' | b'\'')) => quote = Some(q),
+                            (Some(q), c) if c == q => quote = None,
+                            (None, b'>') => break,
+                            _ => {}
+                        }
+                        j += 1;
+                    }
+                    if !(j > i + 1 && b[j - 1] == b'/') {
+                        depth += 1;
+                        if depth > MAX_NESTING_DEPTH {
+                            return Err(InputError::BadElement {
+                                path: path.to_path_buf(),
+                                element: format!("line {line}: element nesting"),
+                                value: format!("more than {MAX_NESTING_DEPTH} levels"),
+                                reason: "deeper than any input vsasim reads (a generated or broken file?)".into(),
+                            });
+                        }
+                    }
+                    j + 1
+                };
+                line += text[i..next.min(b.len())].matches('\n').count();
+                i = next;
+            }
+            _ => i += 1,
+        }
+    }
+    Ok(())
 }
 
 /// Parse a TOML input file into `T`, rejecting any NaN or infinite number anywhere in it
@@ -150,40 +389,6 @@ pub fn check_range(
 /// Input files larger than this are rejected before they are read, bytes (64 MiB: a CSV
 /// road of a million rows is about 30 MB).
 pub const MAX_INPUT_FILE_BYTES: u64 = 64 << 20;
-
-/// The size check of [`read_text`].
-fn check_size(path: &std::path::Path) -> Result<(), InputError> {
-    if let Ok(m) = std::fs::metadata(path)
-        && !m.is_file()
-    {
-        return Err(InputError::BadElement {
-            path: path.to_path_buf(),
-            element: "file".into(),
-            value: if m.is_dir() {
-                "a directory"
-            } else {
-                "a device, pipe or socket"
-            }
-            .into(),
-            reason: "an input must be a regular file (its size is checked before it is read)"
-                .into(),
-        });
-    }
-    if let Ok(m) = std::fs::metadata(path)
-        && m.len() > MAX_INPUT_FILE_BYTES
-    {
-        return Err(InputError::BadElement {
-            path: path.to_path_buf(),
-            element: "file size".into(),
-            value: format!("{} bytes", m.len()),
-            reason: format!(
-                "larger than the {} MiB an input file may have (a road or table of this size is a mistake, or needs to be split into sections)",
-                MAX_INPUT_FILE_BYTES >> 20
-            ),
-        });
-    }
-    Ok(())
-}
 
 /// The candidate closest to `word` by edit distance (Damerau–Levenshtein: insertions,
 /// deletions, substitutions, transpositions), or the one that `word` begins or is begun

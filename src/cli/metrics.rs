@@ -44,13 +44,21 @@ pub struct ComfortArgs {
     json: bool,
 }
 
+/// Largest CSV file `metrics comfort` reads, bytes (16 GiB: a day of 40 columns at
+/// 1 kHz).
+const MAX_COMFORT_INPUT_BYTES: u64 = 16 << 30;
+
 /// Stream the (time, value) pairs of two columns of a CSV file, checking each value.
 fn for_each_sample(
     a: &ComfortArgs,
     mut f: impl FnMut(usize, f64, f64) -> anyhow::Result<()>,
 ) -> anyhow::Result<usize> {
-    let mut rdr = csv::Reader::from_path(&a.input)
-        .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", a.input.display()))?;
+    // Streamed, so memory stays bounded by a row; the size is bounded only to refuse a
+    // file that never ends.
+    let mut rdr = csv::Reader::from_reader(crate::input::open_stream(
+        &a.input,
+        MAX_COMFORT_INPUT_BYTES,
+    )?);
     let headers = rdr
         .headers()
         .map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?

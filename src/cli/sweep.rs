@@ -77,7 +77,10 @@ fn plan_cmd(a: &PlanArgs) -> anyhow::Result<()> {
     let plan = crate::sweep::plan(&study)?;
     plan.write(&a.out, a.force)?;
     // The study as planned, beside the plan (the plan names its absolute path too).
-    crate::output::write_bytes(&a.out.join("study.toml"), std::fs::read(&a.study)?)?;
+    crate::output::write_bytes(
+        &a.out.join("study.toml"),
+        crate::input::read_bytes(&a.study)?,
+    )?;
     println!(
         "{}: {} designs × {} scenarios → {} cases; wrote {} in {:.3} s",
         study.name,

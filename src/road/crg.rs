@@ -189,20 +189,7 @@ impl std::fmt::Debug for CrgRoad {
 impl CrgRoad {
     /// Read and prepare a CRG file.
     pub fn load(path: &Path) -> Result<Self, InputError> {
-        if let Ok(m) = std::fs::metadata(path)
-            && m.len() > MAX_FILE_BYTES
-        {
-            return Err(InputError::BadElement {
-                path: path.to_path_buf(),
-                element: "file size".into(),
-                value: format!("{} bytes", m.len()),
-                reason: format!("larger than the {MAX_FILE_BYTES} bytes a CRG file may have"),
-            });
-        }
-        let bytes = std::fs::read(path).map_err(|cause| InputError::Io {
-            path: path.to_path_buf(),
-            cause,
-        })?;
+        let bytes = crate::input::read_bytes_limited(path, MAX_FILE_BYTES)?;
         Self::parse(&bytes, path)
     }
 
@@ -1141,22 +1128,8 @@ fn resolve_includes(
     }
     let target =
         include_path(&name, path).map_err(|reason| e.invalid(at.clone(), &name, &reason))?;
-    let bytes = match std::fs::metadata(&target) {
-        Ok(m) if m.len() > MAX_FILE_BYTES => {
-            return Err(e.invalid(
-                at,
-                target.display(),
-                &format!("larger than the {MAX_FILE_BYTES} bytes a CRG file may have"),
-            ));
-        }
-        _ => std::fs::read(&target).map_err(|cause| {
-            e.invalid(
-                at.clone(),
-                target.display(),
-                &format!("cannot read: {cause}"),
-            )
-        })?,
-    };
+    let bytes = crate::input::read_bytes_limited(&target, MAX_FILE_BYTES)
+        .map_err(|err| e.invalid(at.clone(), target.display(), &err.to_string()))?;
     let mut inner = parse_header(&bytes, &Err_ { path: &target })?;
     let (mut h, data, data_path) = match inner.include.take() {
         Some(next) => resolve_includes(inner, next, &target, depth + 1)?,

@@ -199,7 +199,7 @@ pub fn build_damper(
 }
 
 fn is_vsa_file(p: &Path) -> bool {
-    std::fs::read_to_string(p)
+    crate::input::read_text(p)
         .ok()
         .and_then(|t| toml::from_str::<toml::Table>(&t).ok())
         .and_then(|t| t.get("kind").and_then(|k| k.as_str().map(|s| s == "vsa")))

@@ -131,7 +131,7 @@ pub fn result_path(dir: &Path, id: &str) -> PathBuf {
 
 /// A finished case's result file, if it is there and belongs to this plan's case.
 pub fn read_result(dir: &Path, case: &Case) -> Option<Value> {
-    let text = std::fs::read_to_string(result_path(dir, &case.id)).ok()?;
+    let text = crate::input::read_text(&result_path(dir, &case.id)).ok()?;
     let v: Value = serde_json::from_str(&text).ok()?;
     (v.get("fingerprint").and_then(Value::as_str) == Some(Plan::fingerprint(case).as_str()))
         .then_some(v)
@@ -179,7 +179,7 @@ fn variant_file(
     let p = dir
         .join("dampers")
         .join(format!("vsa_{:016x}.toml", fnv1a(text.as_bytes())));
-    if std::fs::read_to_string(&p).ok().as_deref() != Some(text.as_str()) {
+    if crate::input::read_text(&p).ok().as_deref() != Some(text.as_str()) {
         std::fs::create_dir_all(p.parent().unwrap_or(dir))?;
         crate::output::write_bytes(&p, &text)?;
     }

@@ -723,7 +723,7 @@ impl Plan {
     /// Read `DIR/plan.json`.
     pub fn load(dir: &Path) -> anyhow::Result<Self> {
         let p = plan_path(dir);
-        let text = std::fs::read_to_string(&p).with_context(|| {
+        let text = crate::input::read_text(&p).with_context(|| {
             format!(
                 "{}: cannot read the sweep's plan (make one with `vsasim sweep plan STUDY --out {}`)",
                 p.display(),
@@ -750,7 +750,7 @@ impl Plan {
         let value = serde_json::to_value(self)?;
         let p = plan_path(dir);
         if p.is_file() && !force {
-            let old: serde_json::Value = std::fs::read_to_string(&p)
+            let old: serde_json::Value = crate::input::read_text(&p)
                 .ok()
                 .and_then(|t| serde_json::from_str(&t).ok())
                 .unwrap_or(serde_json::Value::Null);

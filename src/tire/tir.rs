@@ -258,10 +258,7 @@ fn unit_factor(kind: &str, unit: &str) -> Option<f64> {
 
 /// Read a `.tir` file.
 pub fn load(path: &Path) -> Result<TirFile, TireError> {
-    let bytes = std::fs::read(path).map_err(|cause| TireError::Io {
-        path: path.to_path_buf(),
-        cause,
-    })?;
+    let bytes = crate::input::read_bytes(path)?;
     // Latin-1: every byte is a character (vendor comments are not always UTF-8).
     let text: String = bytes.iter().map(|&b| b as char).collect();
     parse(&text, path)

@@ -156,6 +156,7 @@ impl UrdfModel {
     /// Read and validate a URDF file.
     pub fn load(path: &Path) -> Result<Self, VehicleError> {
         let text = crate::input::read_text(path)?;
+        crate::input::check_xml_depth(path, &text)?;
         let robot = urdf_rs::read_from_string(&text).map_err(|e| {
             VehicleError::Input(InputError::Parse {
                 path: path.to_path_buf(),
