@@ -19,6 +19,7 @@
 
 pub mod blueprint;
 pub mod layout;
+mod viewer;
 
 pub use layout::LayoutSpec;
 
@@ -191,7 +192,7 @@ impl Recorder {
                     .flush_blocking()
                     .map_err(|e| anyhow::anyhow!("flushing the recording: {e}"))?,
                 Sink::Viewer(what) => {
-                    if let Err(e) = rec.flush_with_timeout(std::time::Duration::from_secs(20)) {
+                    if let Err(e) = rec.flush_with_timeout(viewer::FLUSH) {
                         eprintln!(
                             "warning: {what}: the recording could not be delivered ({e}); the run's files are written all the same"
                         );
@@ -1118,10 +1119,9 @@ enum Sink {
     Viewer(String),
 }
 
-/// Can a TCP connection be opened to the viewer at gRPC `url` (2 s per address)? The SDK's
-/// gRPC sink queues messages until it connects and blocks the logging thread, and at exit
-/// the process, once its queue is full: an unreachable viewer is reported and skipped
-/// instead. A viewer that goes away during the run is not detected.
+/// Does a server at gRPC `url` answer an HTTP/2 handshake (2 s per address)? An
+/// unreachable or silent viewer is reported and skipped; one that stops answering during
+/// the run is bounded by the viewer sink (see `viewer`).
 fn viewer_reachable(url: &str) -> anyhow::Result<bool> {
     use std::net::ToSocketAddrs;
     let authority = url
@@ -1134,12 +1134,10 @@ fn viewer_reachable(url: &str) -> anyhow::Result<bool> {
         Ok(a) => a.collect(),
         Err(e) => anyhow::bail!("--connect {url}: cannot resolve `{authority}`: {e}"),
     };
-    let ok = addrs.iter().any(|a| {
-        std::net::TcpStream::connect_timeout(a, std::time::Duration::from_secs(2)).is_ok()
-    });
+    let ok = addrs.iter().any(viewer::answers_http2);
     if !ok {
         eprintln!(
-            "warning: --connect {url}: no viewer answers at {authority}; not streaming (the run's files are written all the same)"
+            "warning: --connect {url}: no viewer answers at {authority} (nothing listens, or it does not answer an HTTP/2 handshake within 2 s); not streaming (the run's files are written all the same)"
         );
     }
     Ok(ok)
@@ -1163,19 +1161,27 @@ fn streams(
                 .map_err(|e| anyhow::anyhow!("cannot write the recording {}: {e}", p.display()))?,
         ));
     }
+    // Viewers are streamed to through the bounded sink (`viewer`): no wait on them,
+    // during the run or at its end, is unbounded.
+    let to_viewer = |url: &str, what: &str| -> anyhow::Result<RecordingStream> {
+        let sink = viewer::BoundedViewerSink::new(url, what)?;
+        b().set_sinks(vec![Box::new(sink) as Box<dyn rerun::sink::LogSink>])
+            .map_err(|e| anyhow::anyhow!("{what}: {e}"))
+    };
     if target.spawn {
-        out.push((Sink::Viewer("--spawn".into()), b().spawn().map_err(|e| {
+        let port = rerun::spawn(&rerun::SpawnOptions::default()).map_err(|e| {
             anyhow::anyhow!("--spawn: could not start the Rerun viewer ({e}). Install one of the matching version, e.g. `pip install rerun-sdk==0.36.*` (it provides the `rerun` command), or use --rrd FILE and open it later")
-        })?));
+        })?.port;
+        out.push((
+            Sink::Viewer("--spawn".into()),
+            to_viewer(&format!("rerun+http://127.0.0.1:{port}/proxy"), "--spawn")?,
+        ));
     }
     if let Some(url) = &target.connect
         && viewer_reachable(url)?
     {
-        out.push((
-            Sink::Viewer(format!("--connect {url}")),
-            b().connect_grpc_opts(url.clone())
-                .map_err(|e| anyhow::anyhow!("--connect {url}: {e}"))?,
-        ));
+        let what = format!("--connect {url}");
+        out.push((Sink::Viewer(what.clone()), to_viewer(url, &what)?));
     }
     for (_, r) in &out {
         r.set_log_time_enabled(false);
