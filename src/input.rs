@@ -386,6 +386,29 @@ pub fn check_range(
     }
 }
 
+/// Most points (table rows, grid samples) one command computes and writes: 10⁷ (a CSV of
+/// that many rows is about 0.5 GB, its rows in memory about 1 GB). A grid's size is the
+/// product of its axes, so each axis alone is not the bound.
+pub const MAX_OUTPUT_POINTS: f64 = 1e7;
+
+/// Check a command's output size, `points` = the product of the axes its `flags` set
+/// (e.g. `--positions × --velocities × --command`), against [`MAX_OUTPUT_POINTS`].
+pub fn check_output_points(flags: &str, points: f64, what: &str) -> Result<(), InputError> {
+    if points <= MAX_OUTPUT_POINTS {
+        return Ok(());
+    }
+    Err(InputError::Flag {
+        flag: flags.to_string(),
+        message: format!(
+            "{points:.4e} {what}: more than the {MAX_OUTPUT_POINTS:.0e} points one command computes and writes (the product of the axes counts, not each alone); give fewer values"
+        ),
+    })
+}
+
+/// Largest memory a lazily built input (an ISO 8608 surface's tiles and segments) may
+/// hold, bytes.
+pub const MAX_SURFACE_BYTES: f64 = 256e6;
+
 /// Input files larger than this are rejected before they are read, bytes (64 MiB: a CSV
 /// road of a million rows is about 30 MB).
 pub const MAX_INPUT_FILE_BYTES: u64 = 64 << 20;

@@ -379,6 +379,13 @@ fn compare_scenario(
             RunSetup::load(scenario.clone(), Some(d)).with_context(|| format!("damper `{d}`"))?,
         );
     }
+    // One road for every run: a clone shares an ISO 8608 surface's tile cache, so the
+    // runs together hold what the road's memory check allowed for one.
+    if let Some(road) = setups.first().map(|s| s.road.clone()) {
+        for s in setups.iter_mut().skip(1) {
+            s.road = road.clone();
+        }
+    }
     // Two runs of one name, or of names a recording cannot tell apart (its entity paths
     // hold the names' path-safe keys), would overwrite each other.
     for (i, s) in setups.iter().enumerate() {

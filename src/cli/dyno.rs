@@ -644,6 +644,12 @@ fn map(a: &MapArgs) -> anyhow::Result<()> {
     }
     crate::damper::check_stroke(damper.as_ref(), 0.5 * (pmin + pmax), pmax - pmin)
         .map_err(|e| anyhow::anyhow!("--position-min-mm/--position-max-mm: {e}"))?;
+    let commands_n = a.command.as_ref().map_or(1, Vec::len);
+    crate::input::check_output_points(
+        "--positions × --velocities × --command",
+        a.positions as f64 * a.velocities as f64 * commands_n as f64,
+        "rows of map.csv",
+    )?;
     let xs = linspace(pmin, pmax, a.positions);
     let vs = linspace(-a.max_velocity_m_s, a.max_velocity_m_s, a.velocities);
     if let Some(cmds) = commands(&a.command, damper.as_ref())? {

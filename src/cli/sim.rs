@@ -277,14 +277,11 @@ pub fn road_cmd(a: &RoadArgs) -> anyhow::Result<()> {
     check_positive("--length-m", &[length_m])?;
     check_positive("--track-width-m", &[a.track_width_m])?;
     check_positive("--step-m", &[a.step_m])?;
-    let rows = length_m / a.step_m;
-    if rows > 1e7 {
-        anyhow::bail!(
-            "--length-m {} with --step-m {}: {rows:.3e} samples; at most 1e7 (use a larger step)",
-            length_m,
-            a.step_m
-        );
-    }
+    crate::input::check_output_points(
+        "--length-m / --step-m",
+        length_m / a.step_m,
+        "rows of road.csv (use a larger step)",
+    )?;
     if !(0.5..=3.0).contains(&a.track_width_m) {
         anyhow::bail!(
             "--track-width-m {}: road vehicles have 0.5 to 3 m between their wheel tracks",

@@ -118,6 +118,11 @@ fn curves(a: &CurvesArgs) -> anyhow::Result<()> {
         30.0,
         "an inclination angle in degrees",
     )?;
+    crate::input::check_output_points(
+        "--loads-n × (--slip-angles-deg + --slip-ratios)",
+        a.loads_n.len() as f64 * (a.slip_angles_deg.len() + a.slip_ratios.len()) as f64,
+        "rows of lateral.csv and longitudinal.csv",
+    )?;
     for w in &report {
         eprintln!("note: {}: {w}", a.tire.display());
     }

@@ -196,7 +196,7 @@ pub fn parse_road(text: &str, path: &Path) -> Result<RoadModel, RoadError> {
         2.0,
         "tyre-road friction scale: ice about 0.1, dry asphalt 1 (the tyre data's own), racing slicks up to about 1.7",
     )?;
-    let surface = surface(raw.surface, path, 0)?;
+    let surface = surface(raw.surface, path, 0, &mut Budget::default())?;
     let mut obstacles = Vec::new();
     for (i, t) in raw.obstacles.into_iter().enumerate() {
         let o = raw_obstacle(t, i, path)?;
@@ -313,7 +313,37 @@ pub fn parse_road(text: &str, path: &Path) -> Result<RoadModel, RoadError> {
     })
 }
 
-fn surface(raw: RawSurface, path: &Path, depth: usize) -> Result<Surface, RoadError> {
+/// Most surfaces one road holds, every section of every nested section file counted (each
+/// is built in memory).
+pub const MAX_SECTIONS: usize = 256;
+
+/// What the surfaces of one road take together (sections nest, so a per-file bound is
+/// not one on the road).
+#[derive(Default)]
+struct Budget {
+    /// Surfaces so far.
+    surfaces: usize,
+    /// Bytes the ISO 8608 surfaces so far may hold.
+    surface_bytes: f64,
+}
+
+fn surface(
+    raw: RawSurface,
+    path: &Path,
+    depth: usize,
+    budget: &mut Budget,
+) -> Result<Surface, RoadError> {
+    budget.surfaces += 1;
+    if budget.surfaces > MAX_SECTIONS + 1 {
+        return Err(invalid(
+            path,
+            "surface.sections",
+            format!("more than {MAX_SECTIONS} surfaces"),
+            &format!(
+                "a road holds at most {MAX_SECTIONS} sections, those of nested section files counted (each is built in memory)"
+            ),
+        ));
+    }
     Ok(match raw {
         RawSurface::Flat => Surface::Flat,
         RawSurface::Sine {
@@ -382,17 +412,29 @@ fn surface(raw: RawSurface, path: &Path, depth: usize) -> Result<Surface, RoadEr
                 None => None,
             };
             let bytes = Iso8608Surface::cache_bytes(lo, period);
-            if bytes > 256.0e6 {
+            budget.surface_bytes += bytes;
+            let limit = crate::input::MAX_SURFACE_BYTES;
+            if budget.surface_bytes > limit {
+                let others = budget.surface_bytes - bytes;
                 return Err(invalid(
                     path,
                     "surface.band_min_cycles_per_m",
                     lo,
                     &format!(
                         "with lateral_period_m = {period} m the surface's tiles ({:.0} m long, \
-                         two periods of band_min_cycles_per_m) would hold {:.0} MB, above 256 MB: \
-                         raise band_min_cycles_per_m or narrow lateral_period_m",
+                         two periods of band_min_cycles_per_m) would hold up to {:.0} MB{}, above \
+                         {:.0} MB: raise band_min_cycles_per_m or narrow lateral_period_m",
                         Iso8608Surface::tile_length_for(lo),
-                        bytes / 1e6
+                        bytes / 1e6,
+                        if others > 0.0 {
+                            format!(
+                                " (with the road's other ISO 8608 sections' {:.0} MB)",
+                                others / 1e6
+                            )
+                        } else {
+                            String::new()
+                        },
+                        limit / 1e6
                     ),
                 ));
             }
@@ -427,12 +469,12 @@ fn surface(raw: RawSurface, path: &Path, depth: usize) -> Result<Surface, RoadEr
                     "sections nested too deep (a file includes itself?)",
                 ));
             }
-            if sections.len() > 256 {
+            if sections.len() > MAX_SECTIONS {
                 return Err(invalid(
                     path,
                     "surface.sections",
                     sections.len(),
-                    "at most 256 sections (each is generated in memory)",
+                    &format!("at most {MAX_SECTIONS} sections (each is generated in memory)"),
                 ));
             }
             if sections.is_empty() {
@@ -483,7 +525,7 @@ fn surface(raw: RawSurface, path: &Path, depth: usize) -> Result<Surface, RoadEr
                         ),
                     ));
                 }
-                out.push((start, surface(raw.surface, &sub, depth + 1)?));
+                out.push((start, surface(raw.surface, &sub, depth + 1, budget)?));
             }
             Surface::Sections(out)
         }

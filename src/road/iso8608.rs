@@ -243,16 +243,22 @@ impl Iso8608Surface {
         best
     }
 
-    /// Bytes the surface holds at most (tiles and segments of the cache), for a check
-    /// before building one.
+    /// Bytes the surface holds at most, for a check before building one: the cached
+    /// tiles and segments, and while a tile is built on the querying thread and another on
+    /// the look-ahead thread at once, their spectra and new rows, the new segment and the
+    /// two each of those threads keeps after the cache has let them go.
     pub fn cache_bytes(band_min_cycles_per_m: f64, lateral_period_m: f64) -> f64 {
         let hop = Self::hop_samples(band_min_cycles_per_m) as f64;
         let lines = (lateral_period_m / Self::DY_M).round().max(4.0);
-        // f32 rows: tiles of 2·hop, segments of hop; the complex f64 spectrum of the tile
-        // being built (16 B per sample).
-        let rows = 2.0 * lines;
-        rows * (TILE_CACHE as f64 * 2.0 * hop * 4.0 + SEGMENT_CACHE as f64 * hop * 4.0)
-            + lines * 2.0 * hop * 16.0
+        // f32 rows (lattice and fill lines): a tile of 2·hop samples, a segment of hop.
+        let tile = 2.0 * lines * 2.0 * hop * 4.0;
+        let segment = 2.0 * lines * (hop + 1.0) * 4.0;
+        // The complex f64 spectrum a tile is built in (16 B per sample).
+        let spectrum = lines * 2.0 * hop * 16.0;
+        let building = 2.0;
+        (TILE_CACHE as f64 + building) * tile
+            + (SEGMENT_CACHE as f64 + 1.0 + 2.0 * building) * segment
+            + building * spectrum
     }
 
     /// A surface of class `class` from `seed`, over `band` cycles/m, with `lateral_period_m`
