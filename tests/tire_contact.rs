@@ -33,7 +33,8 @@ fn step_road(at_m: f64, h: f64) -> RoadModel {
                 height_m: h,
                 transition_m: 1e-6,
             },
-        }],
+        }]
+        .into(),
         friction: 1.0,
     }
 }
@@ -106,7 +107,7 @@ fn on_a_long_wave_the_effective_road_is_the_road() {
             amplitude_m: 0.02,
             wavelength_m: 20.0,
         },
-        obstacles: Vec::new(),
+        obstacles: Vec::new().into(),
         friction: 1.0,
     };
     use vsasim::road::Road;

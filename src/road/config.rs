@@ -308,7 +308,7 @@ pub fn parse_road(text: &str, path: &Path) -> Result<RoadModel, RoadError> {
     Ok(RoadModel {
         name,
         surface,
-        obstacles,
+        obstacles: obstacles.into(),
         friction,
     })
 }

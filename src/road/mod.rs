@@ -16,7 +16,7 @@ mod obstacle;
 pub use config::{RoadError, load_csv_profile, load_road, parse_road};
 pub use crg::CrgRoad;
 pub use iso8608::{Iso8608Class, Iso8608Surface, bessel_k1, isotropic_coherence};
-pub use obstacle::{Obstacle, ObstacleShape};
+pub use obstacle::{Obstacle, ObstacleShape, Obstacles};
 
 /// The points `origin + s_k·dir`, `s_k = (k0 + i)·ds_m` for `i = 0 … n − 1`, as (x, y), m:
 /// the run of samples of [`Road::heights_along`].
@@ -162,8 +162,8 @@ pub struct RoadModel {
     pub name: String,
     /// Base surface.
     pub surface: Surface,
-    /// Obstacles added to the surface height.
-    pub obstacles: Vec<Obstacle>,
+    /// Obstacles added to the surface height, indexed along the road.
+    pub obstacles: Obstacles,
     /// Friction coefficient everywhere.
     pub friction: f64,
 }
@@ -174,7 +174,7 @@ impl RoadModel {
         Self {
             name: "flat".into(),
             surface: Surface::Flat,
-            obstacles: Vec::new(),
+            obstacles: Obstacles::default(),
             friction: 1.0,
         }
     }
@@ -187,12 +187,7 @@ impl RoadModel {
 
 impl Road for RoadModel {
     fn height_m(&self, x_m: f64, y_m: f64) -> f64 {
-        self.surface.height(x_m, y_m)
-            + self
-                .obstacles
-                .iter()
-                .map(|o| o.height_m(x_m, y_m))
-                .sum::<f64>()
+        self.surface.height(x_m, y_m) + self.obstacles.height_m(x_m, y_m)
     }
 
     fn heights_along(&self, origin: [f64; 2], dir: [f64; 2], k0: i64, ds_m: f64, out: &mut [f64]) {
@@ -200,7 +195,7 @@ impl Road for RoadModel {
         if !self.obstacles.is_empty() {
             let n = out.len();
             for (z, (x, y)) in out.iter_mut().zip(points_along(origin, dir, k0, ds_m, n)) {
-                *z += self.obstacles.iter().map(|o| o.height_m(x, y)).sum::<f64>();
+                *z += self.obstacles.height_m(x, y);
             }
         }
     }
