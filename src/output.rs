@@ -6,6 +6,12 @@
 //! under its final name, and an interrupted command leaves only `.partial.*` files, which
 //! the next command into the same directory removes. A run's `metrics.json` is renamed
 //! last, after its time series and recording, so its presence means the run finished.
+//! A command whose outputs belong together (a comparison's table and plots) writes them
+//! inside [`commit_together`]: none is renamed into place unless all were written.
+//!
+//! An output directory is locked while a command writes into it ([`LOCK_NAME`], holding
+//! the process id): a second command into the same directory is refused, a lock left by
+//! a process that no longer runs is taken over.
 
 use std::path::{Path, PathBuf};
 
@@ -56,8 +62,24 @@ impl Staged {
         &self.dest
     }
 
-    /// Rename the finished file into place.
+    /// Rename the finished file into place (inside [`commit_together`]: when all are
+    /// written).
     pub fn commit(mut self) -> anyhow::Result<()> {
+        let deferred = DEFERRED.with(|d| match d.borrow_mut().as_mut() {
+            Some(list) => {
+                list.push(Staged {
+                    tmp: std::mem::take(&mut self.tmp),
+                    dest: std::mem::take(&mut self.dest),
+                    done: false,
+                });
+                true
+            }
+            None => false,
+        });
+        if deferred {
+            self.done = true;
+            return Ok(());
+        }
         std::fs::rename(&self.tmp, &self.dest).with_context(|| {
             format!(
                 "cannot move {} into place as {}",
@@ -76,6 +98,26 @@ impl Drop for Staged {
             let _ = std::fs::remove_file(&self.tmp);
         }
     }
+}
+
+thread_local! {
+    /// The files staged inside [`commit_together`] on this thread, to rename at its end.
+    static DEFERRED: std::cell::RefCell<Option<Vec<Staged>>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Run `write`, which writes outputs through this module on this thread, and rename them
+/// into place only if it succeeds and only once all are written (in the order they were
+/// committed); if it fails (a full disk half-way), none of them appears. Renames take
+/// no space, so what was written completely is moved in completely.
+pub fn commit_together<T>(write: impl FnOnce() -> anyhow::Result<T>) -> anyhow::Result<T> {
+    let outer = DEFERRED.with(|d| d.borrow_mut().replace(Vec::new()));
+    let r = write();
+    let staged = DEFERRED.with(|d| std::mem::replace(&mut *d.borrow_mut(), outer));
+    let v = r?;
+    for s in staged.unwrap_or_default() {
+        s.commit()?;
+    }
+    Ok(v)
 }
 
 /// Write `path` atomically with `write`, which writes the file at the path it is given.
@@ -100,10 +142,166 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> anyhow::Result<()> 
     write_bytes(path, serde_json::to_string_pretty(value)? + "\n")
 }
 
-/// An output directory, prepared for one command.
+/// An output directory, prepared for one command (locked until the last clone of it is
+/// dropped).
 #[derive(Debug, Clone)]
 pub struct OutputDir {
     dir: PathBuf,
+    _lock: Option<std::sync::Arc<DirLock>>,
+}
+
+/// The lock file in an output directory.
+pub const LOCK_NAME: &str = ".vsasim.lock";
+
+/// An output directory's lock, removed on drop.
+#[derive(Debug)]
+struct DirLock(PathBuf);
+
+impl Drop for DirLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+/// Is the process `pid` running? (Linux: its `/proc` entry; elsewhere a lock cannot be
+/// told stale and is taken as held.)
+fn process_runs(pid: u32) -> bool {
+    if cfg!(target_os = "linux") {
+        Path::new("/proc").join(pid.to_string()).exists()
+    } else {
+        true
+    }
+}
+
+/// Lock `dir` for this process: `None` if this process holds it already (a command that
+/// prepares one directory twice).
+fn lock(dir: &Path) -> anyhow::Result<Option<DirLock>> {
+    use std::io::Write;
+    let path = dir.join(LOCK_NAME);
+    for _ in 0..3 {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&path)
+        {
+            Ok(mut f) => {
+                f.write_all(format!("{}\n", std::process::id()).as_bytes())
+                    .with_context(|| format!("cannot write the lock {}", path.display()))?;
+                return Ok(Some(DirLock(path)));
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                let held = crate::input::read_text(&path)
+                    .ok()
+                    .and_then(|t| t.trim().parse::<u32>().ok());
+                match held {
+                    Some(pid) if pid == std::process::id() => return Ok(None),
+                    Some(pid) if process_runs(pid) => anyhow::bail!(
+                        "{}: another vsasim (process {pid}) is writing into this directory; wait for it, or use another --out (remove {} if that process is not vsasim)",
+                        dir.display(),
+                        path.display()
+                    ),
+                    // Left by a process that ended without removing it (or unreadable,
+                    // half-written): taken over.
+                    _ => {
+                        let _ = std::fs::remove_file(&path);
+                    }
+                }
+            }
+            Err(e) => {
+                return Err(e)
+                    .with_context(|| format!("cannot create the lock {}", path.display()));
+            }
+        }
+    }
+    anyhow::bail!("{}: cannot take the lock {}", dir.display(), path.display())
+}
+
+/// Refuse `path` as the place of an output unless it is free or a regular file (a
+/// directory, FIFO or device there would make the command fail at its end, or be
+/// replaced by a file).
+pub fn check_output_place(what: &str, path: &Path) -> anyhow::Result<()> {
+    match std::fs::metadata(path) {
+        Ok(m) if !m.is_file() => anyhow::bail!(
+            "{what} {}: {} is there; an output is written as a regular file (remove it, or choose another path)",
+            path.display(),
+            if m.is_dir() {
+                "a directory"
+            } else {
+                crate::input::special_file_kind(&m.file_type())
+            }
+        ),
+        _ => Ok(()),
+    }
+}
+
+/// Refuse a file given on the command line as an extra output (`--rrd FILE`) that is not a
+/// place for one (see [`check_output_place`]) or is one of the files the command writes
+/// into `dir` (its `outputs`, or names starting with `output_prefixes`, or its lock and
+/// partial files): checked before the run, so nothing is lost or overwritten.
+pub fn check_extra_output(
+    flag: &str,
+    path: &Path,
+    dir: &Path,
+    outputs: &[&str],
+    output_prefixes: &[&str],
+) -> anyhow::Result<()> {
+    check_output_place(flag, path)?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if name.is_empty() {
+        anyhow::bail!("{flag} {}: names no file", path.display());
+    }
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty());
+    let canon = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let same_dir = canon(parent.unwrap_or(Path::new("."))) == canon(dir);
+    if same_dir
+        && (outputs.contains(&name.as_str())
+            || output_prefixes.iter().any(|p| name.starts_with(p))
+            || name == LOCK_NAME
+            || name.starts_with(PARTIAL_PREFIX))
+    {
+        anyhow::bail!(
+            "{flag} {}: that is one of this command's own outputs in {}; give the recording another name",
+            path.display(),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// Remove `.partial.PID.NAME` files of `dest` left by processes that no longer run (an
+/// interrupted command), for outputs outside a prepared directory (`--rrd`).
+pub fn clear_stale_partials(dest: &Path) {
+    let (Some(dir), Some(name)) = (dest.parent(), dest.file_name()) else {
+        return;
+    };
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    let name = name.to_string_lossy();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let f = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = f.strip_prefix(PARTIAL_PREFIX) else {
+            continue;
+        };
+        let Some((pid, n)) = rest.split_once('.') else {
+            continue;
+        };
+        if n == name
+            && let Ok(pid) = pid.parse::<u32>()
+            && !process_runs(pid)
+            && e.file_type().is_ok_and(|t| t.is_file())
+        {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
 }
 
 impl OutputDir {
@@ -112,9 +310,16 @@ impl OutputDir {
     /// the files named in `outputs`, files starting with one of `output_prefixes`, and
     /// every unfinished `.partial.*` file. A command that then fails leaves none of its
     /// outputs behind that could be mistaken for this run's.
+    ///
+    /// The directory is locked first (see [`LOCK_NAME`]), and every named output's place
+    /// is checked ([`check_output_place`]), so that neither fails only after the work.
     pub fn prepare(dir: &Path, outputs: &[&str], output_prefixes: &[&str]) -> anyhow::Result<Self> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+        let lock = lock(dir)?;
+        for name in outputs {
+            check_output_place("output", &dir.join(name))?;
+        }
         let probe = dir.join(format!(
             "{PARTIAL_PREFIX}write-check-{}",
             std::process::id()
@@ -140,6 +345,7 @@ impl OutputDir {
         }
         Ok(Self {
             dir: dir.to_path_buf(),
+            _lock: lock.map(std::sync::Arc::new),
         })
     }
 

@@ -294,6 +294,12 @@ fn run_suite(a: &CompareArgs) -> anyhow::Result<()> {
     }
     let names: Vec<&str> = HANDLING_SUITE.iter().map(|(n, _)| *n).collect();
     let out = OutputDir::prepare(&a.out, &["suite.md", "suite.json"], &names)?;
+    // Every scenario's directory is cleared (and locked) before the first run: a suite
+    // that fails half-way leaves none of an earlier suite's results beside its own.
+    let _scenario_dirs = names
+        .iter()
+        .map(|n| OutputDir::prepare(&out.join(n), &COMPARE_OUTPUTS, &COMPARE_OUTPUT_PREFIXES))
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let mut md = String::from(
         "# Handling suite\n\nKey KPIs of each manoeuvre per damper; the last column: where the VSA's pistons are at the instant of peak roll, against the bypass groove span (`in`: inside the grooves, soft; `±N mm`: beyond the span's end by N mm, hard; negative is the compression side).\n\n",
     );
@@ -408,6 +414,15 @@ fn compare_scenario(
                 a.dampers[i]
             );
         }
+    }
+    if let Some(rrd) = &telemetry.target().rrd {
+        crate::output::check_extra_output(
+            "--rrd",
+            rrd,
+            out_dir,
+            &COMPARE_OUTPUTS,
+            &COMPARE_OUTPUT_PREFIXES,
+        )?;
     }
     let out = OutputDir::prepare(out_dir, &COMPARE_OUTPUTS, &COMPARE_OUTPUT_PREFIXES)?;
     let every = telemetry.every(scenario.dt_s)?;
@@ -578,288 +593,296 @@ fn compare_scenario(
         runs.len(),
         sum_single
     );
-    // The recording (with the comparison table in it) before comparison.md and .json.
-    if let Some(r) = &recorder {
-        for run in &runs {
-            crate::telemetry::merge_ranges(&mut layout.ranges, &run.ranges);
-        }
-        // The layout again, now with axis ranges from the data (replaces the first one).
-        r.send_blueprint(&layout, true)?;
-        r.log_text("metrics/comparison", &md)?;
-        r.flush()?;
-    }
-    crate::output::write_bytes(&out.join("comparison.md"), &md)?;
-    // Plots.
-    let cats: Vec<String> = KEY_METRICS
-        .iter()
-        .filter(|(p, _)| relevant(p) && runs.iter().any(|r| get(r, p).is_finite()))
-        .map(|(_, l)| l.to_string())
-        .collect();
-    let hard = runs
-        .iter()
-        .find(|r| r.name == "passive_hard")
-        .unwrap_or(&runs[0]);
-    let bars: Vec<(String, Vec<f64>)> = runs
-        .iter()
-        .map(|r| {
-            let v = KEY_METRICS
-                .iter()
-                .filter(|(p, _)| relevant(p) && runs.iter().any(|r| get(r, p).is_finite()))
-                .map(|(p, _)| 100.0 * get(r, p) / get(hard, p))
-                .collect();
-            (r.name.clone(), v)
-        })
-        .collect();
-    bar_plot(
-        &out.join("metrics_bars.png"),
-        &format!(
-            "{}: key metrics relative to {} (= 100)",
-            scenario.name, hard.name
-        ),
-        "% of baseline",
-        &cats,
-        &bars,
-    )?;
-    // Transient overlays zoomed on the manoeuvre: from 1 s before |roll| first exceeds a
-    // tenth of its peak to 1.5 s after it last does (the whole run when it never rolls).
-    let (t_lo, t_hi) = {
-        let s = &runs[0].samples;
-        let peak = s
-            .iter()
-            .map(|x| x.attitude_rad[0].abs())
-            .fold(0.0, f64::max);
-        let on = |x: &&Sample| x.attitude_rad[0].abs() > 0.1 * peak;
-        match (s.iter().find(on), s.iter().rev().find(on)) {
-            (Some(a), Some(b)) if !straight && peak > 0.0 => (a.time_s - 1.0, b.time_s + 1.5),
-            _ => (f64::NEG_INFINITY, f64::INFINITY),
-        }
-    };
-    let zoomed = |r: &RunOut| -> Vec<Sample> {
-        r.samples
-            .iter()
-            .filter(|s| s.time_s >= t_lo && s.time_s <= t_hi)
-            .cloned()
-            .collect()
-    };
-    let windows: Vec<Vec<Sample>> = runs.iter().map(zoomed).collect();
-    let every = (windows[0].len() / 4000).max(1);
-    // One series per run of a signal against time, thinned to about 4000 points.
-    let per_run = |f: &dyn Fn(&Sample) -> f64| -> Vec<Series> {
-        runs.iter()
-            .zip(&windows)
-            .map(|(r, w)| {
-                Series::new(
-                    r.name.clone(),
-                    w.iter().step_by(every).map(|s| (s.time_s, f(s))).collect(),
-                )
-            })
-            .collect()
-    };
-    let overlay = |f: &dyn Fn(&Sample) -> f64,
-                   name: &str,
-                   title: &str,
-                   ylabel: &str,
-                   bands: &[Band]|
-     -> anyhow::Result<()> {
-        line_plot(
-            &out.join(name),
-            title,
-            "time [s]",
-            ylabel,
-            &per_run(f),
-            bands,
-        )
-    };
-    // The seat's vertical acceleration as a ride engineer reads it: its PSD (Welch, Hann,
-    // 50 % overlap, ~0.1 Hz), the band where ISO 2631-1's Wk weighting is within 3 dB of
-    // its maximum shaded.
-    let psd: Vec<Series> = runs
-        .iter()
-        .map(|r| {
-            let dt = match r.samples.as_slice() {
-                [a, b, ..] => b.time_s - a.time_s,
-                _ => scenario.dt_s,
-            };
-            let x: Vec<f64> = r
-                .samples
-                .iter()
-                .map(|s| s.seat_accel_body_m_s2[2])
-                .collect();
-            let seg = ((10.0 / dt) as usize).next_power_of_two().min(x.len());
-            let (f, p) = crate::metrics::welch_psd(&x, dt, seg);
-            // Averaged in 1/12-octave bands (a ride engineer's smoothing: the raw
-            // periodogram of one road is a comb of wheelbase notches and spikes).
-            let mut bands: Vec<(i64, f64, f64, usize)> = Vec::new();
-            for (fi, pi) in f
-                .into_iter()
-                .zip(p)
-                .filter(|(f, _)| (0.2..=100.0).contains(f))
-            {
-                let b = (12.0 * fi.log2()).floor() as i64;
-                match bands.last_mut() {
-                    Some(last) if last.0 == b => {
-                        last.1 += fi;
-                        last.2 += pi;
-                        last.3 += 1;
-                    }
-                    _ => bands.push((b, fi, pi, 1)),
-                }
+    // Every file of the comparison is renamed into place only once all are written: a
+    // disk that fills half-way leaves none of them (see `output::commit_together`).
+    crate::output::commit_together(|| -> anyhow::Result<()> {
+        // The recording (with the comparison table in it) before comparison.md and .json.
+        if let Some(r) = &recorder {
+            for run in &runs {
+                crate::telemetry::merge_ranges(&mut layout.ranges, &run.ranges);
             }
-            Series::new(
-                r.name.clone(),
-                bands
-                    .into_iter()
-                    .map(|(_, fs, ps, n)| (fs / n as f64, ps / n as f64))
-                    .collect(),
+            // The layout again, now with axis ranges from the data (replaces the first one).
+            r.send_blueprint(&layout, true)?;
+            r.log_text("metrics/comparison", &md)?;
+            r.flush()?;
+        }
+        crate::output::write_bytes(&out.join("comparison.md"), &md)?;
+        // Plots.
+        let cats: Vec<String> = KEY_METRICS
+            .iter()
+            .filter(|(p, _)| relevant(p) && runs.iter().any(|r| get(r, p).is_finite()))
+            .map(|(_, l)| l.to_string())
+            .collect();
+        let hard = runs
+            .iter()
+            .find(|r| r.name == "passive_hard")
+            .unwrap_or(&runs[0]);
+        let bars: Vec<(String, Vec<f64>)> = runs
+            .iter()
+            .map(|r| {
+                let v = KEY_METRICS
+                    .iter()
+                    .filter(|(p, _)| relevant(p) && runs.iter().any(|r| get(r, p).is_finite()))
+                    .map(|(p, _)| 100.0 * get(r, p) / get(hard, p))
+                    .collect();
+                (r.name.clone(), v)
+            })
+            .collect();
+        bar_plot(
+            &out.join("metrics_bars.png"),
+            &format!(
+                "{}: key metrics relative to {} (= 100)",
+                scenario.name, hard.name
+            ),
+            "% of baseline",
+            &cats,
+            &bars,
+        )?;
+        // Transient overlays zoomed on the manoeuvre: from 1 s before |roll| first exceeds a
+        // tenth of its peak to 1.5 s after it last does (the whole run when it never rolls).
+        let (t_lo, t_hi) = {
+            let s = &runs[0].samples;
+            let peak = s
+                .iter()
+                .map(|x| x.attitude_rad[0].abs())
+                .fold(0.0, f64::max);
+            let on = |x: &&Sample| x.attitude_rad[0].abs() > 0.1 * peak;
+            match (s.iter().find(on), s.iter().rev().find(on)) {
+                (Some(a), Some(b)) if !straight && peak > 0.0 => (a.time_s - 1.0, b.time_s + 1.5),
+                _ => (f64::NEG_INFINITY, f64::INFINITY),
+            }
+        };
+        let zoomed = |r: &RunOut| -> Vec<Sample> {
+            r.samples
+                .iter()
+                .filter(|s| s.time_s >= t_lo && s.time_s <= t_hi)
+                .cloned()
+                .collect()
+        };
+        let windows: Vec<Vec<Sample>> = runs.iter().map(zoomed).collect();
+        let every = (windows[0].len() / 4000).max(1);
+        // One series per run of a signal against time, thinned to about 4000 points.
+        let per_run = |f: &dyn Fn(&Sample) -> f64| -> Vec<Series> {
+            runs.iter()
+                .zip(&windows)
+                .map(|(r, w)| {
+                    Series::new(
+                        r.name.clone(),
+                        w.iter().step_by(every).map(|s| (s.time_s, f(s))).collect(),
+                    )
+                })
+                .collect()
+        };
+        let overlay = |f: &dyn Fn(&Sample) -> f64,
+                       name: &str,
+                       title: &str,
+                       ylabel: &str,
+                       bands: &[Band]|
+         -> anyhow::Result<()> {
+            line_plot(
+                &out.join(name),
+                title,
+                "time [s]",
+                ylabel,
+                &per_run(f),
+                bands,
             )
-        })
-        .collect();
-    let wk = crate::metrics::Weighting::Wk;
-    let g: Vec<(f64, f64)> = (0..400)
-        .map(|i| {
-            let f = 0.1 * 10f64.powf(i as f64 / 100.0);
-            (f, wk.analog_gain(f))
-        })
-        .collect();
-    let gmax = g.iter().map(|p| p.1).fold(0.0, f64::max);
-    let in_band: Vec<f64> = g
-        .iter()
-        .filter(|p| p.1 >= gmax / std::f64::consts::SQRT_2)
-        .map(|p| p.0)
-        .collect();
-    let bands: Vec<Band> = match (in_band.first(), in_band.last()) {
-        (Some(&a), Some(&b)) => vec![Band {
-            from: a,
-            to: b,
-            label: format!("Wk within 3 dB of its peak ({a:.1}–{b:.1} Hz)"),
-        }],
-        _ => Vec::new(),
-    };
-    crate::plot::log_log_plot(
-        &out.join("seat_accel_psd.png"),
-        "Driver-seat vertical acceleration: PSD (Welch, 1/12-octave averages)",
-        "frequency [Hz]",
-        "PSD [(m/s²)²/Hz]",
-        &psd,
-        &bands,
-    )?;
-    overlay(
-        &|s| s.seat_accel_body_m_s2[2],
-        "seat_accel_z.png",
-        "Driver-seat vertical acceleration",
-        "a_z [m/s²]",
-        &[],
-    )?;
-    overlay(
-        &|s| s.attitude_rad[0].to_degrees(),
-        "roll.png",
-        "Roll angle",
-        "roll [°]",
-        &[],
-    )?;
-    // The corner whose piston travels furthest in the first run.
-    let k = (0..runs[0].corners.len())
-        .max_by(|&i, &j| {
-            let ex = |c: usize| {
-                runs[0]
+        };
+        // The seat's vertical acceleration as a ride engineer reads it: its PSD (Welch, Hann,
+        // 50 % overlap, ~0.1 Hz), the band where ISO 2631-1's Wk weighting is within 3 dB of
+        // its maximum shaded.
+        let psd: Vec<Series> = runs
+            .iter()
+            .map(|r| {
+                let dt = match r.samples.as_slice() {
+                    [a, b, ..] => b.time_s - a.time_s,
+                    _ => scenario.dt_s,
+                };
+                let x: Vec<f64> = r
                     .samples
                     .iter()
-                    .map(|s| s.corners[c].damper_position_m.abs())
-                    .fold(0.0, f64::max)
-            };
-            ex(i).total_cmp(&ex(j))
-        })
-        .unwrap_or(0);
-    let cid = runs[0].corners[k].clone();
-    let span_series: Vec<Series> = per_run(&|s| s.corners[k].damper_position_m * 1e3)
-        .into_iter()
-        .chain(
-            runs.iter()
-                .find_map(|r| r.spans[k])
-                .into_iter()
-                .flat_map(|(lo, hi)| {
-                    let t_end = runs[0].samples.last().map_or(0.0, |s| s.time_s);
-                    [
-                        Series::new(
-                            "groove span start",
-                            vec![(0.0, lo * 1e3), (t_end, lo * 1e3)],
-                        ),
-                        Series::new("groove span end", vec![(0.0, hi * 1e3), (t_end, hi * 1e3)]),
-                    ]
-                }),
-        )
-        .collect();
-    line_plot(
-        &out.join(format!("damper_position_{cid}.png")),
-        &format!("{cid} damper piston position against the bypass groove span"),
-        "time [s]",
-        "piston position [mm]",
-        &span_series,
-        &[],
-    )?;
-    // Where the piston spends its time against the groove span: % of the run per 1 mm.
-    let hist: Vec<Series> = runs
-        .iter()
-        .map(|r| {
-            let x: Vec<f64> = r
-                .samples
-                .iter()
-                .map(|s| s.corners[k].damper_position_m * 1e3)
-                .collect();
-            let (lo, hi) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |m, v| {
-                (m.0.min(*v), m.1.max(*v))
-            });
-            let (lo, hi) = (lo.floor(), hi.ceil().max(lo.floor() + 1.0));
-            let n = (hi - lo) as usize;
-            let mut bins = vec![0.0; n.max(1)];
-            for v in &x {
-                let i = ((v - lo) as usize).min(bins.len() - 1);
-                bins[i] += 100.0 / x.len().max(1) as f64;
-            }
-            let mut pts = Vec::with_capacity(2 * bins.len() + 2);
-            pts.push((lo, 0.0));
-            for (i, b) in bins.iter().enumerate() {
-                pts.push((lo + i as f64, *b));
-                pts.push((lo + i as f64 + 1.0, *b));
-            }
-            pts.push((hi, 0.0));
-            Series::new(r.name.clone(), pts)
-        })
-        .collect();
-    let span_band: Vec<Band> = runs
-        .iter()
-        .find_map(|r| r.spans[k])
-        .map(|(lo, hi)| Band {
-            from: lo * 1e3,
-            to: hi * 1e3,
-            label: "bypass groove span (soft)".into(),
-        })
-        .into_iter()
-        .collect();
-    line_plot(
-        &out.join(format!("piston_histogram_{cid}.png")),
-        &format!("{cid} piston position: time spent per 1 mm, against the groove span"),
-        "piston position [mm] (extension +)",
-        "time [% of the run]",
-        &hist,
-        &span_band,
-    )?;
-    overlay(
-        &|s| s.corners[k].damper.force_n,
-        &format!("damper_force_{cid}.png"),
-        &format!("{cid} damper force"),
-        "force [N] (tension +)",
-        &[],
-    )?;
-    overlay(
-        &|s| s.corners[k].tire.fz_n,
-        &format!("tire_load_{cid}.png"),
-        &format!("{cid} tyre load"),
-        "F_z [N]",
-        &[],
-    )?;
-    // The summary last: its presence means every other output beside it is this run's.
-    crate::output::write_json(&out.join("comparison.json"), &cj)?;
+                    .map(|s| s.seat_accel_body_m_s2[2])
+                    .collect();
+                let seg = ((10.0 / dt) as usize).next_power_of_two().min(x.len());
+                let (f, p) = crate::metrics::welch_psd(&x, dt, seg);
+                // Averaged in 1/12-octave bands (a ride engineer's smoothing: the raw
+                // periodogram of one road is a comb of wheelbase notches and spikes).
+                let mut bands: Vec<(i64, f64, f64, usize)> = Vec::new();
+                for (fi, pi) in f
+                    .into_iter()
+                    .zip(p)
+                    .filter(|(f, _)| (0.2..=100.0).contains(f))
+                {
+                    let b = (12.0 * fi.log2()).floor() as i64;
+                    match bands.last_mut() {
+                        Some(last) if last.0 == b => {
+                            last.1 += fi;
+                            last.2 += pi;
+                            last.3 += 1;
+                        }
+                        _ => bands.push((b, fi, pi, 1)),
+                    }
+                }
+                Series::new(
+                    r.name.clone(),
+                    bands
+                        .into_iter()
+                        .map(|(_, fs, ps, n)| (fs / n as f64, ps / n as f64))
+                        .collect(),
+                )
+            })
+            .collect();
+        let wk = crate::metrics::Weighting::Wk;
+        let g: Vec<(f64, f64)> = (0..400)
+            .map(|i| {
+                let f = 0.1 * 10f64.powf(i as f64 / 100.0);
+                (f, wk.analog_gain(f))
+            })
+            .collect();
+        let gmax = g.iter().map(|p| p.1).fold(0.0, f64::max);
+        let in_band: Vec<f64> = g
+            .iter()
+            .filter(|p| p.1 >= gmax / std::f64::consts::SQRT_2)
+            .map(|p| p.0)
+            .collect();
+        let bands: Vec<Band> = match (in_band.first(), in_band.last()) {
+            (Some(&a), Some(&b)) => vec![Band {
+                from: a,
+                to: b,
+                label: format!("Wk within 3 dB of its peak ({a:.1}–{b:.1} Hz)"),
+            }],
+            _ => Vec::new(),
+        };
+        crate::plot::log_log_plot(
+            &out.join("seat_accel_psd.png"),
+            "Driver-seat vertical acceleration: PSD (Welch, 1/12-octave averages)",
+            "frequency [Hz]",
+            "PSD [(m/s²)²/Hz]",
+            &psd,
+            &bands,
+        )?;
+        overlay(
+            &|s| s.seat_accel_body_m_s2[2],
+            "seat_accel_z.png",
+            "Driver-seat vertical acceleration",
+            "a_z [m/s²]",
+            &[],
+        )?;
+        overlay(
+            &|s| s.attitude_rad[0].to_degrees(),
+            "roll.png",
+            "Roll angle",
+            "roll [°]",
+            &[],
+        )?;
+        // The corner whose piston travels furthest in the first run.
+        let k = (0..runs[0].corners.len())
+            .max_by(|&i, &j| {
+                let ex = |c: usize| {
+                    runs[0]
+                        .samples
+                        .iter()
+                        .map(|s| s.corners[c].damper_position_m.abs())
+                        .fold(0.0, f64::max)
+                };
+                ex(i).total_cmp(&ex(j))
+            })
+            .unwrap_or(0);
+        let cid = runs[0].corners[k].clone();
+        let span_series: Vec<Series> = per_run(&|s| s.corners[k].damper_position_m * 1e3)
+            .into_iter()
+            .chain(
+                runs.iter()
+                    .find_map(|r| r.spans[k])
+                    .into_iter()
+                    .flat_map(|(lo, hi)| {
+                        let t_end = runs[0].samples.last().map_or(0.0, |s| s.time_s);
+                        [
+                            Series::new(
+                                "groove span start",
+                                vec![(0.0, lo * 1e3), (t_end, lo * 1e3)],
+                            ),
+                            Series::new(
+                                "groove span end",
+                                vec![(0.0, hi * 1e3), (t_end, hi * 1e3)],
+                            ),
+                        ]
+                    }),
+            )
+            .collect();
+        line_plot(
+            &out.join(format!("damper_position_{cid}.png")),
+            &format!("{cid} damper piston position against the bypass groove span"),
+            "time [s]",
+            "piston position [mm]",
+            &span_series,
+            &[],
+        )?;
+        // Where the piston spends its time against the groove span: % of the run per 1 mm.
+        let hist: Vec<Series> = runs
+            .iter()
+            .map(|r| {
+                let x: Vec<f64> = r
+                    .samples
+                    .iter()
+                    .map(|s| s.corners[k].damper_position_m * 1e3)
+                    .collect();
+                let (lo, hi) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |m, v| {
+                    (m.0.min(*v), m.1.max(*v))
+                });
+                let (lo, hi) = (lo.floor(), hi.ceil().max(lo.floor() + 1.0));
+                let n = (hi - lo) as usize;
+                let mut bins = vec![0.0; n.max(1)];
+                for v in &x {
+                    let i = ((v - lo) as usize).min(bins.len() - 1);
+                    bins[i] += 100.0 / x.len().max(1) as f64;
+                }
+                let mut pts = Vec::with_capacity(2 * bins.len() + 2);
+                pts.push((lo, 0.0));
+                for (i, b) in bins.iter().enumerate() {
+                    pts.push((lo + i as f64, *b));
+                    pts.push((lo + i as f64 + 1.0, *b));
+                }
+                pts.push((hi, 0.0));
+                Series::new(r.name.clone(), pts)
+            })
+            .collect();
+        let span_band: Vec<Band> = runs
+            .iter()
+            .find_map(|r| r.spans[k])
+            .map(|(lo, hi)| Band {
+                from: lo * 1e3,
+                to: hi * 1e3,
+                label: "bypass groove span (soft)".into(),
+            })
+            .into_iter()
+            .collect();
+        line_plot(
+            &out.join(format!("piston_histogram_{cid}.png")),
+            &format!("{cid} piston position: time spent per 1 mm, against the groove span"),
+            "piston position [mm] (extension +)",
+            "time [% of the run]",
+            &hist,
+            &span_band,
+        )?;
+        overlay(
+            &|s| s.corners[k].damper.force_n,
+            &format!("damper_force_{cid}.png"),
+            &format!("{cid} damper force"),
+            "force [N] (tension +)",
+            &[],
+        )?;
+        overlay(
+            &|s| s.corners[k].tire.fz_n,
+            &format!("tire_load_{cid}.png"),
+            &format!("{cid} tyre load"),
+            "F_z [N]",
+            &[],
+        )?;
+        // The summary last: its presence means every other output beside it is this run's.
+        crate::output::write_json(&out.join("comparison.json"), &cj)?;
+        Ok(())
+    })?;
     print!("{md}");
     println!(
         "wrote comparison.json, comparison.md and plots to {}",

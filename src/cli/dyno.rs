@@ -5,7 +5,29 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::{Args, Subcommand, ValueEnum};
 
-use super::{check_positive, ensure_dir, write_csv};
+use super::{check_positive, write_csv};
+use crate::output::OutputDir;
+
+/// What `dyno sensitivity` writes.
+const SENSITIVITY_OUTPUTS: [&str; 4] = [
+    "sensitivity.csv",
+    "valve_opening.csv",
+    "sensitivity_force.png",
+    "sensitivity_fv.png",
+];
+
+/// Prepare a dyno command's output directory as `run` does (locked, its earlier outputs
+/// removed, see [`OutputDir::prepare`]): the directory (held until the command ends) and
+/// its path.
+fn prepare(
+    dir: &Path,
+    outputs: &[&str],
+    output_prefixes: &[&str],
+) -> anyhow::Result<(OutputDir, std::path::PathBuf)> {
+    let out = OutputDir::prepare(dir, outputs, output_prefixes)?;
+    let path = out.dir().to_path_buf();
+    Ok((out, path))
+}
 use crate::bench::{
     self, BenchMode, DEFAULT_VELOCITIES_M_S, FvPoint, SineTest, force_map, fv_curve,
     groove_sensitivity, linspace, mode_center_m, run_cycle,
@@ -247,7 +269,7 @@ fn fv(a: &FvArgs) -> anyhow::Result<()> {
     if let Some(cmds) = commands(&a.command, damper.as_ref())? {
         return fv_family(a, damper.as_ref(), center, stroke, &vs, &cmds);
     }
-    let out = ensure_dir(&a.common.out)?;
+    let (_out_dir, out) = prepare(&a.common.out, &["fv.csv", "fv.png"], &[])?;
     let pts = fv_curve(damper.as_ref(), center, stroke, &vs);
     write_csv(
         &out.join("fv.csv"),
@@ -301,7 +323,7 @@ fn fv_family(
     vs: &[f64],
     cmds: &[f64],
 ) -> anyhow::Result<()> {
-    let out = ensure_dir(&a.common.out)?;
+    let (_out_dir, out) = prepare(&a.common.out, &["fv.csv", "fv.png"], &[])?;
     let mut rows = Vec::new();
     let mut series = Vec::new();
     println!(
@@ -435,7 +457,7 @@ fn fs(a: &FsArgs) -> anyhow::Result<()> {
         frequency_hz: a.frequency_hz,
     };
     let cycle = run_cycle(damper.as_ref(), &test, bench::SAMPLES_PER_CYCLE);
-    let out = ensure_dir(&a.common.out)?;
+    let (_out_dir, out) = prepare(&a.common.out, &["fs.csv", "fs.png"], &[])?;
     loop_csv(&out.join("fs.csv"), damper.as_ref(), &cycle)?;
     let pts: Vec<(f64, f64)> = cycle
         .iter()
@@ -494,7 +516,7 @@ fn sensitivity(a: &SensitivityArgs) -> anyhow::Result<()> {
     crate::damper::check_stroke(&vsa, center, a.stroke_mm * 1e-3)
         .map_err(|e| anyhow::anyhow!("--stroke-mm {}: {e}", a.stroke_mm))?;
     let vs = velocities(&a.velocities_m_s)?;
-    let out = ensure_dir(&a.common.out)?;
+    let (_out_dir, out) = prepare(&a.common.out, &SENSITIVITY_OUTPUTS, &[])?;
     let ds: Vec<f64> = a.groove_diameter_mm.iter().map(|d| d * 1e-3).collect();
     write_sensitivity(&vsa, &ds, a.stroke_mm * 1e-3, &vs, &out, "")?;
     Ok(())
@@ -653,7 +675,7 @@ fn map(a: &MapArgs) -> anyhow::Result<()> {
     let xs = linspace(pmin, pmax, a.positions);
     let vs = linspace(-a.max_velocity_m_s, a.max_velocity_m_s, a.velocities);
     if let Some(cmds) = commands(&a.command, damper.as_ref())? {
-        let out = ensure_dir(&a.common.out)?;
+        let (_out_dir, out) = prepare(&a.common.out, &["map.csv", "map.png"], &[])?;
         let mut rows = Vec::new();
         let mut series = Vec::new();
         let x_mid = 0.5 * (pmin + pmax);
@@ -703,7 +725,7 @@ fn map(a: &MapArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let grid = force_map(damper.as_ref(), &xs, &vs);
-    let out = ensure_dir(&a.common.out)?;
+    let (_out_dir, out) = prepare(&a.common.out, &["map.csv", "map.png"], &[])?;
     let path = out.join("map.csv");
     write_csv(
         &path,
@@ -753,7 +775,7 @@ fn paper(a: &PaperArgs) -> anyhow::Result<()> {
         mode: BypassMode::PositionSensitive,
     };
     let vsa = spec.load_vsa(a.oil_temp_c)?;
-    let out = ensure_dir(&a.out)?;
+    let (_out_dir, out) = prepare(&a.out, &[], &["fig5", "fig6_", "fig7_", "topology_fv."])?;
     let v_nominal = 0.52;
     println!(
         "Reproducing Li et al. (2018) Figs 5–7 with {} at {:.0} °C oil",

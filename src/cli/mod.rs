@@ -13,9 +13,8 @@ mod sweep;
 mod telemetry;
 mod tire;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use anyhow::Context;
 use clap::{Parser, Subcommand};
 
 /// vsasim: vehicles with variable shock absorbers.
@@ -96,13 +95,6 @@ fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::Converge(a) => converge::run_cmd(&a),
         Command::Sweep(c) => sweep::run(&c),
     }
-}
-
-/// Create the output directory.
-pub(crate) fn ensure_dir(dir: &Path) -> anyhow::Result<PathBuf> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create output directory {}", dir.display()))?;
-    Ok(dir.to_path_buf())
 }
 
 /// Write rows to a CSV file with a header.

@@ -110,6 +110,9 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     }
     let setup = RunSetup::load(scenario, a.damper.as_deref())?;
     let record_every = a.telemetry.every(setup.scenario.dt_s)?;
+    if let Some(rrd) = &a.telemetry.target().rrd {
+        crate::output::check_extra_output("--rrd", rrd, &a.out, &RUN_OUTPUTS, &[])?;
+    }
     let out = OutputDir::prepare(&a.out, &RUN_OUTPUTS, &[])?;
     let mut csv = CsvObserver::new(
         &out.join("timeseries.csv"),

@@ -97,6 +97,12 @@ impl Recorder {
         // Move an existing recording aside and delete it off the main thread: truncating a
         // file of tens of MB whose pages are still being written back (the previous run's)
         // blocks for tens of ms.
+        if let Some(p) = &target.rrd {
+            // Never replace a directory, FIFO or device node (as root, `--rrd /dev/null`
+            // would otherwise replace /dev/null); and clear what an interrupted run left.
+            crate::output::check_output_place("--rrd", p)?;
+            crate::output::clear_stale_partials(p);
+        }
         let replaced = match &target.rrd {
             Some(p) if p.is_file() => {
                 let name = p.file_name().map(|n| n.to_string_lossy().into_owned());
