@@ -380,6 +380,28 @@ mod tests {
     }
 
     #[test]
+    fn outputs_committed_together_appear_all_or_none() {
+        let d = tempfile::tempdir().unwrap();
+        let (a, b) = (d.path().join("a.md"), d.path().join("b.json"));
+        let r = commit_together(|| {
+            write_bytes(&a, "table")?;
+            assert!(!a.exists(), "renamed before the others were written");
+            write_bytes(&b, "summary")?;
+            anyhow::bail!("the disk is full")
+        });
+        assert!(r.is_err());
+        assert!(!a.exists() && !b.exists());
+        assert!(std::fs::read_dir(d.path()).unwrap().next().is_none());
+        commit_together(|| {
+            write_bytes(&a, "table")?;
+            write_bytes(&b, "summary")
+        })
+        .unwrap();
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "table");
+        assert_eq!(std::fs::read_to_string(&b).unwrap(), "summary");
+    }
+
+    #[test]
     fn prepare_removes_the_earlier_outputs_and_leftover_partials_only() {
         let d = tempfile::tempdir().unwrap();
         for f in [

@@ -1169,11 +1169,13 @@ fn include_path(name: &str, including: &Path) -> Result<PathBuf, String> {
     if p.is_absolute() {
         return Ok(p);
     }
+    // Found if anything is there: the one input reader then says what it is, if it is not
+    // a regular file.
     let beside = including.parent().unwrap_or(Path::new("")).join(&p);
-    if beside.is_file() {
+    if beside.exists() {
         return Ok(beside);
     }
-    if p.is_file() {
+    if p.exists() {
         return Ok(p);
     }
     Err(format!(
