@@ -544,3 +544,148 @@ fn fuzz_set_overrides() {
         .unwrap();
     eprintln!("fuzz --set: {} cases ran", n.get());
 }
+
+// ---------------------------------------------------------------------------------------
+// Structural mutations (issue 25 §1): deep nesting, the class of input that made a
+// recursive parser overflow its stack (a URDF nested 200,000 deep aborted the process).
+// Kept apart from the value mutations above; the same property holds: a clear error
+// naming the file, or finite, plausible output, and never an abort or a hang.
+// ---------------------------------------------------------------------------------------
+
+/// How a file's structure is changed.
+#[derive(Debug, Clone)]
+enum Structural {
+    /// XML: `depth` nested unknown elements before the k-th closing tag.
+    XmlNest(usize, usize),
+    /// TOML: a key holding an array nested `depth` deep, at the start of line k.
+    TomlArray(usize, usize),
+    /// TOML: a key holding an inline table nested `depth` deep, at the start of line k.
+    TomlInline(usize, usize),
+    /// TOML: a dotted key of `depth` parts, at the start of line k.
+    TomlDotted(usize, usize),
+}
+
+fn structural(xml: bool) -> BoxedStrategy<Structural> {
+    // Around the limit (64) and far beyond it.
+    let depth = prop::sample::select(vec![2usize, 63, 64, 65, 1_000, 200_000]);
+    if xml {
+        (any::<usize>(), depth)
+            .prop_map(|(k, d)| Structural::XmlNest(k, d))
+            .boxed()
+    } else {
+        prop_oneof![
+            (any::<usize>(), depth.clone()).prop_map(|(k, d)| Structural::TomlArray(k, d)),
+            (any::<usize>(), depth.clone()).prop_map(|(k, d)| Structural::TomlInline(k, d)),
+            (any::<usize>(), depth).prop_map(|(k, d)| Structural::TomlDotted(k, d)),
+        ]
+        .boxed()
+    }
+}
+
+fn apply_structural(text: &str, m: &Structural) -> String {
+    let at_line = |k: usize, insert: String| {
+        let lines: Vec<&str> = text.lines().collect();
+        let k = k % (lines.len() + 1);
+        let mut out: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+        out.insert(k, insert);
+        out.join("\n") + "\n"
+    };
+    match *m {
+        Structural::XmlNest(k, d) => {
+            let closes: Vec<usize> = text.match_indices("</").map(|(i, _)| i).collect();
+            let at = if closes.is_empty() {
+                text.len()
+            } else {
+                closes[k % closes.len()]
+            };
+            format!(
+                "{}{}{}{}",
+                &text[..at],
+                "<nested>".repeat(d),
+                "</nested>".repeat(d),
+                &text[at..]
+            )
+        }
+        Structural::TomlArray(k, d) => {
+            at_line(k, format!("nested = {}1{}", "[".repeat(d), "]".repeat(d)))
+        }
+        Structural::TomlInline(k, d) => at_line(
+            k,
+            format!("nested = {}1{}", "{ a = ".repeat(d), " }".repeat(d)),
+        ),
+        Structural::TomlDotted(k, d) => at_line(k, format!("{} = 1", vec!["a"; d].join("."))),
+    }
+}
+
+/// Fuzz the structure of the file `rel` (see the block's comment); `VSASIM_FUZZ_CASES / 4`
+/// cases (at least 8).
+fn fuzz_structure(
+    rel: &'static str,
+    action: fn(&Path) -> Result<Option<serde_json::Value>, String>,
+) {
+    let cases = std::env::var("VSASIM_FUZZ_CASES")
+        .ok()
+        .and_then(|s| s.parse::<u32>().ok())
+        .unwrap_or(48)
+        .div_ceil(4)
+        .max(8);
+    let tree = Tree::new();
+    let original = std::fs::read_to_string(tree.path(rel)).unwrap();
+    let mut runner = TestRunner::new(Config {
+        cases,
+        failure_persistence: None,
+        rng_seed: seed(),
+        ..Config::default()
+    });
+    let root = tree.dir.path().to_path_buf();
+    let tally = std::sync::Arc::new(std::sync::Mutex::new(Tally::default()));
+    let result = runner.run(&structural(rel.ends_with(".urdf")), |m| {
+        std::fs::write(tree.path(rel), apply_structural(&original, &m)).unwrap();
+        let root2 = root.clone();
+        let what = format!("{rel} with {m:?}");
+        let outcome = bounded(what.clone(), move || match action(&root2) {
+            Ok(Some(metrics)) => plausible(&metrics).map(|_| ()),
+            Ok(None) => Ok(()),
+            Err(e) if clear(&e, &root2) => Err(String::new()),
+            Err(e) => Err(format!("unclear error: {e}")),
+        })?;
+        let mut t = tally.lock().unwrap();
+        t.cases += 1;
+        match outcome {
+            Ok(()) => t.ok += 1,
+            Err(e) if e.is_empty() => t.errors += 1,
+            Err(e) => return Err(TestCaseError::fail(format!("{what}: {e}"))),
+        }
+        Ok(())
+    });
+    std::fs::write(tree.path(rel), &original).unwrap();
+    let t = *tally.lock().unwrap();
+    eprintln!(
+        "fuzz structure of {rel}: {} cases ran ({} rejected with a clear error, {} ran to finite, plausible output)",
+        t.cases, t.errors, t.ok
+    );
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+}
+
+#[test]
+fn fuzz_structure_of_urdf_files() {
+    fuzz_structure("vehicles/quarter_car/quarter_car.urdf", |root| {
+        short_run(root, "scenarios/quarter_car_bump.toml")
+    });
+}
+
+#[test]
+fn fuzz_structure_of_toml_files() {
+    for rel in [
+        "scenarios/quarter_car_bump.toml",
+        "roads/bump.toml",
+        "vehicles/quarter_car/vehicle.toml",
+        "vehicles/tires/pacejka_205_60r15.toml",
+    ] {
+        fuzz_structure(rel, |root| {
+            short_run(root, "scenarios/quarter_car_bump.toml")
+        });
+    }
+}
