@@ -165,7 +165,7 @@ fn too_large(path: &std::path::Path, value: String, limit: u64) -> InputError {
         value,
         reason: format!(
             "larger than the {} an input file of this kind may have (a road or table of this size is a mistake, or needs to be split into sections)",
-            if limit % (1 << 20) == 0 {
+            if limit.is_multiple_of(1 << 20) {
                 format!("{} MiB", limit >> 20)
             } else {
                 format!("{limit} bytes")

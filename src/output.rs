@@ -383,7 +383,7 @@ mod tests {
     fn outputs_committed_together_appear_all_or_none() {
         let d = tempfile::tempdir().unwrap();
         let (a, b) = (d.path().join("a.md"), d.path().join("b.json"));
-        let r = commit_together(|| {
+        let r: anyhow::Result<()> = commit_together(|| {
             write_bytes(&a, "table")?;
             assert!(!a.exists(), "renamed before the others were written");
             write_bytes(&b, "summary")?;

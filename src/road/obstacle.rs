@@ -157,6 +157,9 @@ struct Node {
     right: Option<u32>,
 }
 
+/// An obstacle's lateral extent (y from, y to), m; `None` = across the whole road.
+type LateralRange = Option<(f64, f64)>;
+
 #[derive(Debug, Clone)]
 struct Held {
     y_range_m: Option<(f64, f64)>,
@@ -174,7 +177,7 @@ impl From<Vec<Obstacle>> for Obstacles {
         let mut nodes = Vec::new();
         let root = build((0..list.len() as u32).collect(), &spans, &mut nodes);
         let mut held: Vec<Held> = Vec::new();
-        let mut steps: Vec<(f64, Option<(f64, f64)>, f64)> = list
+        let mut steps: Vec<(f64, LateralRange, f64)> = list
             .iter()
             .zip(&spans)
             .filter_map(|(o, s)| match o.shape {
