@@ -375,7 +375,12 @@ fn an_interrupted_run_leaves_only_partial_files_and_the_next_run_clears_them() {
     let left = files_in(out.path());
     assert!(!left.contains(&"metrics.json".to_string()), "{left:?}");
     assert!(!left.contains(&"timeseries.csv".to_string()), "{left:?}");
-    assert!(left.iter().all(|f| f.starts_with(".partial.")), "{left:?}");
+    // Partial files, and the killed process's lock (stale: the next run takes it over).
+    assert!(
+        left.iter()
+            .all(|f| f.starts_with(".partial.") || f == ".vsasim.lock"),
+        "{left:?}"
+    );
     common::ok(&[
         "run",
         "scenarios/quarter_car_bump.toml",
