@@ -263,11 +263,31 @@ fn the_handling_suite_runs_every_manoeuvre() {
         );
         assert!(js[name]["vsa_pistons_at_peak_roll"].is_string(), "{name}");
         assert!(out.join(name).join("comparison.json").is_file(), "{name}");
-        assert!(
-            out.join(name).join("seat_accel_psd.png").is_file(),
-            "{name}"
-        );
+        // A manoeuvre gets its handling outputs (issue 24): the standard's KPIs with
+        // their criteria, and the handling signals' PNGs.
+        let cj = json_file(&out.join(name).join("comparison.json"));
+        assert!(cj["handling_kpis"].is_object(), "{name}: no handling KPIs");
+        for png in [
+            "yaw_rate.png",
+            "lateral_accel.png",
+            "sideslip.png",
+            "steering.png",
+        ] {
+            assert!(out.join(name).join(png).is_file(), "{name}: no {png}");
+        }
     }
+    // No seat-acceleration PSD for a manoeuvre on a flat road; one on a rough road.
+    assert!(
+        !out.join("steady_state_circle_iso4138/seat_accel_psd.png")
+            .exists()
+    );
+    assert!(out.join("bumpy_bend_iso_c/seat_accel_psd.png").is_file());
+    let ffmvss = json_file(&out.join("sine_with_dwell_fmvss126/comparison.json"));
+    let ratio = &ffmvss["handling_kpis"]["/handling/sine_with_dwell/yaw_rate_ratio_at_1_00_s_pct"];
+    assert!(
+        ratio["criterion"].as_str().unwrap().contains("S5.2.1"),
+        "{ratio}"
+    );
     // A recording is per scenario: asking the suite for one is a clear error.
     let o = vsasim(&[
         "compare",

@@ -110,7 +110,7 @@ fn difference(pointer: &str, label: &str, a: f64, b: f64) -> String {
     .relative();
     if !(a.is_finite() && b.is_finite()) {
         "–".into()
-    } else if (a - b).abs() <= tol * a.abs().max(b.abs()) && a != b {
+    } else if (a - b).abs() <= tol * a.abs().max(b.abs()) && (a - b).abs() > 0.0 {
         format!("≈ (within ±{:.1} %)", tol * 100.0)
     } else if label.ends_with("[%]") {
         format!("{:+.1} pt", a - b)
@@ -1175,6 +1175,6 @@ mod tests {
         assert_eq!(super::sig3(12.2386), "12.2");
         assert_eq!(super::sig3(0.050777), "0.0508");
         assert_eq!(super::sig3(1234.5), "1234");
-        assert_eq!(super::sig3(-3.14159), "-3.14");
+        assert_eq!(super::sig3(-4.04341), "-4.04");
     }
 }

@@ -451,10 +451,16 @@ mod tests {
         let quarter = layout(&spec(&["qc"], &["vsa"]));
         assert_eq!(count(&full, "3D"), 1);
         assert_eq!(count(&full, "TextDocument"), 1);
-        // overview 4 + four corner tabs of 6 + internals 8 + tyres 8 + handling 6.
-        assert_eq!(count(&full, "TimeSeries"), 4 + 24 + 8 + 8 + 6);
-        // overview 4 + internals 4 + tyres 4 + handling 6; no per-corner tab.
-        assert_eq!(count(&quarter, "TimeSeries"), 4 + 4 + 4 + 6);
+        assert_eq!(count(&full, "TextLog"), 1, "the events");
+        // overview 4 + four corner tabs of 6 + internals 4×2 + thermal 3×2 + tyres 5×4 +
+        // handling 6.
+        assert_eq!(count(&full, "TimeSeries"), 4 + 24 + 8 + 6 + 20 + 6);
+        // overview 4 + internals 4 + thermal 3 + tyres 5 + handling 6; no per-corner tab.
+        assert_eq!(count(&quarter, "TimeSeries"), 4 + 4 + 3 + 5 + 6);
+        // A semi-active run adds the control tab: 6 signals × 2 corners.
+        let mut sa = spec(&["fl", "fr", "rl", "rr"], &["semi_active_skyhook"]);
+        sa.kinds[0].semi_active = true;
+        assert_eq!(count(&layout(&sa), "TimeSeries"), 68 + 12);
     }
 
     #[test]
@@ -473,31 +479,46 @@ mod tests {
         let s = spec(&["fl", "fr", "rl", "rr"], &["vsa", "passive_soft"]);
         let v = plot(&s, "t".into(), "fy_n", 2);
         assert_eq!(v.overrides.len(), 2, "one override per run");
-        // fy of rl: signal 2 of the tyre group, corner 2 of 4.
-        assert_eq!(TIRE.index("fy_n", 2, 4), 10);
+        // fy of rl: signal 2 of the tyre-force group, corner 2 of 4.
+        assert_eq!(group_of("fy_n").index("fy_n", 2, 4), 10);
         assert_eq!(
-            CHASSIS.index("speed_m_s", 3, 4),
-            8,
+            group_of("sideslip_deg").index("sideslip_deg", 3, 4),
+            2,
             "chassis signals are not per corner"
         );
+        // A passive run records no hydraulic signals: its views leave it out.
+        let mut p = spec(&["fl"], &["vsa", "passive_soft"]);
+        p.kinds[1].hydraulic = false;
+        assert_eq!(
+            plot(&p, "t".into(), "rebound_pressure_mpa", 0)
+                .overrides
+                .len(),
+            1
+        );
+        assert_eq!(plot(&p, "t".into(), "force_n", 0).overrides.len(), 2);
     }
 
     #[test]
     fn axis_ranges_come_from_the_data_with_a_margin_and_include_the_groove() {
         let mut s = spec(&["fl"], &["vsa"]);
+        let pos = group_of("position_mm");
         s.ranges
-            .insert("damper".into(), vec![(-5.0, 25.0); DAMPER.series(1)]);
-        let r = axis_range(&s, 0, Some((-17.0, 17.0))).unwrap();
+            .insert(pos.path.into(), vec![(-5.0, 25.0); pos.series(1)]);
+        let r = axis_range(&s, pos, 0, Some((-17.0, 17.0))).unwrap();
         assert!(
             (r[0] - (-17.0 - 2.1)).abs() < 1e-9 && (r[1] - (25.0 + 2.1)).abs() < 1e-9,
             "{r:?}"
         );
-        assert!(axis_range(&s, 0, None).is_none(), "no data, no range");
+        assert!(
+            axis_range(&s, group_of("fz_n"), 0, None).is_none(),
+            "no data, no range"
+        );
         // Roll that barely moves gets the smallest roll span (0.2 deg), not 1e-5 deg.
+        let angle = group_of("roll_deg");
         s.ranges
-            .insert("chassis".into(), vec![(0.0, 1e-5); CHASSIS.series(1)]);
-        let roll = CHASSIS.index("roll_deg", 0, 1);
-        let r = axis_range(&s, roll, None).unwrap();
+            .insert(angle.path.into(), vec![(0.0, 1e-5); angle.series(1)]);
+        let roll = angle.index("roll_deg", 0, 1);
+        let r = axis_range(&s, angle, roll, None).unwrap();
         assert!(r[1] - r[0] >= 0.2, "{r:?}");
     }
 }
