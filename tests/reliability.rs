@@ -318,7 +318,10 @@ fn a_failed_run_leaves_no_outputs_of_an_earlier_run_behind() {
         "--out",
         o,
     ]);
-    assert_eq!(files_in(out.path()), vec!["metrics.json", "timeseries.csv"]);
+    assert_eq!(
+        files_in(out.path()),
+        vec!["damper_fv_fl.png", "metrics.json", "timeseries.csv"]
+    );
     std::fs::write(out.path().join("notes.txt"), "mine").unwrap();
     let err = fails(&[
         "run",
@@ -389,7 +392,10 @@ fn an_interrupted_run_leaves_only_partial_files_and_the_next_run_clears_them() {
         "--out",
         o,
     ]);
-    assert_eq!(files_in(out.path()), vec!["metrics.json", "timeseries.csv"]);
+    assert_eq!(
+        files_in(out.path()),
+        vec!["damper_fv_fl.png", "metrics.json", "timeseries.csv"]
+    );
 }
 
 #[test]

@@ -224,8 +224,9 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
 }
 
 /// The PNGs a run's scenario calls for: every run, each corner's damper force against
-/// velocity coloured by the bypass's state (`damper_fv_<corner>.png`); a thermal run, the
-/// oil temperature and the damping fade against time.
+/// velocity coloured by the bypass's state (`damper_fv_<corner>.png`); a thermal run (of
+/// at least [`crate::telemetry::layout::THERMAL_RUN_S`]), the oil temperature and the
+/// damping fade against time.
 fn run_plots(setup: &RunSetup, r: &crate::sim::RunResult, out: &OutputDir) -> anyhow::Result<()> {
     use crate::plot::{Band, Series};
     let samples = r.record.samples();
@@ -284,7 +285,8 @@ fn run_plots(setup: &RunSetup, r: &crate::sim::RunResult, out: &OutputDir) -> an
     let thermal = samples
         .iter()
         .any(|s| s.corners.iter().any(|c| c.damper_thermal.is_some()));
-    if !thermal {
+    // A run about the oil's warming (every run carries its temperature as a state).
+    if !thermal || setup.scenario.duration_s < crate::telemetry::layout::THERMAL_RUN_S {
         return Ok(());
     }
     let temp = |c: &crate::vehicle::CornerOutput| {
