@@ -341,9 +341,12 @@ fn criterion(pointer: &str) -> Option<Criterion> {
 }
 
 /// `v` to three significant figures.
-fn sig3(v: f64) -> String {
+pub(crate) fn sig3(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {
         return format!("{v}");
+    }
+    if v.abs() < 1e-3 {
+        return format!("{v:.2e}");
     }
     let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
     format!("{v:.digits$}")
@@ -697,7 +700,7 @@ fn compare_scenario(
         for r in &runs {
             let v = get(r, p);
             md += &if v.is_finite() {
-                format!(" {v:.4} |")
+                format!(" {} |", sig3(v))
             } else {
                 " n/a |".to_string()
             };
@@ -776,6 +779,23 @@ fn compare_scenario(
         runs.len(),
         sum_single
     );
+    // The corner whose piston travels furthest in the first run.
+    let k = (0..runs[0].corners.len())
+        .max_by(|&i, &j| {
+            let ex = |c: usize| {
+                runs[0]
+                    .samples
+                    .iter()
+                    .map(|s| s.corners[c].damper_position_m.abs())
+                    .fold(0.0, f64::max)
+            };
+            ex(i).total_cmp(&ex(j))
+        })
+        .unwrap_or(0);
+    // The Rerun overview shows the same corner as the PNGs.
+    layout.overview_corner = k;
+    layout.path_bounds_m =
+        crate::telemetry::path_bounds_m(runs.iter().map(|r| r.samples.as_slice()));
     // Every file of the comparison is renamed into place only once all are written: a
     // disk that fills half-way leaves none of them (see `output::commit_together`).
     crate::output::commit_together(|| -> anyhow::Result<()> {
@@ -1047,19 +1067,6 @@ fn compare_scenario(
             "roll [°]",
             &[],
         )?;
-        // The corner whose piston travels furthest in the first run.
-        let k = (0..runs[0].corners.len())
-            .max_by(|&i, &j| {
-                let ex = |c: usize| {
-                    runs[0]
-                        .samples
-                        .iter()
-                        .map(|s| s.corners[c].damper_position_m.abs())
-                        .fold(0.0, f64::max)
-                };
-                ex(i).total_cmp(&ex(j))
-            })
-            .unwrap_or(0);
         let cid = runs[0].corners[k].clone();
         let span_series: Vec<Series> = per_run(&|s| s.corners[k].damper_position_m * 1e3);
         let span_y: Vec<Band> = runs
@@ -1176,5 +1183,6 @@ mod tests {
         assert_eq!(super::sig3(0.050777), "0.0508");
         assert_eq!(super::sig3(1234.5), "1234");
         assert_eq!(super::sig3(-4.04341), "-4.04");
+        assert_eq!(super::sig3(1.234e-7), "1.23e-7");
     }
 }

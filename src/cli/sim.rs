@@ -180,7 +180,7 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
         );
         for (p, label) in super::compare::KEY_METRICS {
             if let Some(v) = metrics.pointer(p).and_then(serde_json::Value::as_f64) {
-                md += &format!("| {label} | {v:.4} |\n");
+                md += &format!("| {label} | {} |\n", super::compare::sig3(v));
             }
         }
         md += &format!(
@@ -188,6 +188,7 @@ pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
             crate::telemetry::json_markdown(&metrics)?
         );
         layout.ranges = t.finish(&md)?;
+        layout.path_bounds_m = crate::telemetry::path_bounds_m([r.record.samples()]);
         // The layout again, now with axis ranges from the data (replaces the first one).
         if let Some(rec) = &recorder {
             rec.send_blueprint(&layout, true)?;

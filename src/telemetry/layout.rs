@@ -32,6 +32,15 @@ pub struct LayoutSpec {
     pub groove_spans_mm: Vec<Option<(f64, f64)>>,
     /// The chassis link (its body's entity is `runs/<run>/vehicle/<link>`).
     pub chassis_link: String,
+    /// Half length, width and height of the vehicle (its chassis' largest visual box), m:
+    /// the camera's box and distance are sized from it.
+    pub vehicle_half_m: [f32; 3],
+    /// The corner the overview shows (the one `compare`'s PNGs show: whose piston travels
+    /// furthest), index into `corners`.
+    pub overview_corner: usize,
+    /// The driven paths' extent (x min, x max, y min, y max), m, once the runs are over:
+    /// the top-down view is framed on it.
+    pub path_bounds_m: Option<[f64; 4]>,
     /// What each run records (hydraulic damper, semi-active), in run order.
     pub kinds: Vec<super::RunKind>,
     /// Value ranges of the series over the runs (empty before the runs: the viewer then
@@ -104,7 +113,13 @@ pub fn camera_target(spec: &LayoutSpec) -> (String, [[f32; 3]; 2]) {
         });
     (
         format!("{scene}/vehicle/{}/camera_target", spec.chassis_link),
-        [[-4.0, lo - 2.0, -1.5], [4.0, hi + 2.0, 1.5]],
+        {
+            let [hx, hy, hz] = spec.vehicle_half_m;
+            [
+                [-1.8 * hx, lo - 2.2 * hy, -2.5 * hz],
+                [1.8 * hx, hi + 2.2 * hy, 2.5 * hz],
+            ]
+        },
     )
 }
 
@@ -218,7 +233,9 @@ fn grid(views: Vec<View>, columns: u32) -> Container {
 
 /// The whole layout.
 pub fn layout(spec: &LayoutSpec) -> Node {
-    let first = 0;
+    let first = spec
+        .overview_corner
+        .min(spec.corners.len().saturating_sub(1));
     // The first rear corner of a full car (fl, fr, rl, rr), else the first corner.
     let rear = if spec.corners.len() >= 4 { 2 } else { 0 };
     let corner = |k: usize| spec.corners[k].clone();
@@ -378,7 +395,16 @@ pub fn layout(spec: &LayoutSpec) -> Node {
     let y = spec.offsets_y_m.get(mid).copied().unwrap_or(0.0);
     let eye = bp::EyeControls3D::new()
         .with_kind(bpc::Eye3DKind::Orbital)
-        .with_position([CHASE_OFFSET_M[0], y + CHASE_OFFSET_M[1], CHASE_OFFSET_M[2]])
+        .with_position({
+            // The chase offset is for a car of 4.4 m; a smaller vehicle (the quarter car's
+            // 0.8 m body) is filmed from proportionally nearer.
+            let k = (spec.vehicle_half_m[0] / 2.2).clamp(0.2, 3.0);
+            [
+                k * CHASE_OFFSET_M[0],
+                y + k * CHASE_OFFSET_M[1],
+                k * CHASE_OFFSET_M[2],
+            ]
+        })
         .with_look_target([2.0, y, 0.3])
         .with_eye_up([0.0, 0.0, 1.0])
         .with_tracking_entity(camera_target(spec).0);
@@ -397,6 +423,22 @@ pub fn layout(spec: &LayoutSpec) -> Node {
     // The run's events (groove exits and entries, wheel lift, the standards' instants, the
     // peak roll): a click on one moves the time cursor there.
     let events = View::new("TextLog", "events (click to go there)", "events");
+    // Top-down: the driven paths (each in its run's colour) and the road, from above.
+    if let Some([x0, x1, y0, y1]) = spec.path_bounds_m {
+        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        let extent = (x1 - x0).max(y1 - y0).max(10.0);
+        let eye = bp::EyeControls3D::new()
+            .with_kind(bpc::Eye3DKind::Orbital)
+            .with_position([cx as f32, cy as f32, (1.2 * extent) as f32])
+            .with_look_target([cx as f32, cy as f32, 0.0])
+            .with_eye_up([1.0, 0.0, 0.0]);
+        tabs.push(
+            View::new("3D", "driven paths, top-down", "/")
+                .contents(vec!["+ runs/**".into()])
+                .property("EyeControls3D", &eye)
+                .into(),
+        );
+    }
     let left = Container::new(
         Kind::Vertical,
         vec![view3d.into(), summary.into(), events.into()],
@@ -423,6 +465,9 @@ mod tests {
             offsets_y_m: (0..runs.len()).map(super::super::run_offset_y_m).collect(),
             groove_spans_mm: vec![Some((-17.0, 17.0)); corners.len()],
             chassis_link: "chassis".into(),
+            vehicle_half_m: [2.2, 0.9, 0.3],
+            overview_corner: 0,
+            path_bounds_m: None,
             kinds: vec![
                 super::super::RunKind {
                     hydraulic: true,

@@ -1357,6 +1357,12 @@ impl RunTrace {
             .chain(driven)
             .chain((1..=60).map(|i| along(last, 0.5 * i as f64)))
             .collect();
+        // Obstacles shorter than the stations' spacing (a 20 mm cleat between stations
+        // 0.3 m apart) get stations of their own: where the road between two stations
+        // departs from the straight line between them by more than 8 mm (more than a
+        // class D road does over 0.3 m), stations every
+        // 2 cm (at most 20,000 added).
+        let stations = refine_stations(road, stations, 0.008, 0.02, 20_000);
         let n_lat = (2.0 * ROAD_HALF_WIDTH_M / 0.4).round() as usize + 1;
         let mut pos: Vec<[f32; 3]> = Vec::with_capacity(stations.len() * n_lat);
         let mut heights = Vec::with_capacity(stations.len() * n_lat);
@@ -1425,6 +1431,30 @@ impl RunTrace {
                 tris.push([a + 1, b, b + 1]);
             }
         }
+        // The colour scale's legend: three labelled dots at the road's start, beside it.
+        let legend = {
+            let p = stations[0];
+            let (sn, cs) = p[2].sin_cos();
+            let d = ROAD_HALF_WIDTH_M + 0.5;
+            let at = |k: f64| {
+                let (x, y) = (p[0] - sn * d + cs * k, p[1] + cs * d + sn * k);
+                [x as f32, y as f32, (road.height_m(x, y) + 0.3) as f32]
+            };
+            let mm = span * 1e3;
+            rerun::Points3D::new([at(0.0), at(1.5), at(3.0)])
+                .with_colors([
+                    rerun::Color::from_rgb(40, 90, 160),
+                    rerun::Color::from_rgb(95, 95, 95),
+                    rerun::Color::from_rgb(200, 120, 40),
+                ])
+                .with_radii([0.15f32])
+                .with_labels([
+                    format!("road {mm:.0} mm below its local level"),
+                    "road at its local level (mean over ±10 m)".to_string(),
+                    format!("road {mm:.0} mm above"),
+                ])
+                .with_show_labels(true)
+        };
         let e = format!("{}/road/surface", scene_root(&self.key));
         for rec in &self.recorder.streams {
             rec.log_static(
@@ -1432,6 +1462,10 @@ impl RunTrace {
                 &rerun::Mesh3D::new(pos.clone())
                     .with_triangle_indices(tris.clone())
                     .with_vertex_colors(colors.clone()),
+            )?;
+            rec.log_static(
+                format!("{}/road/legend", scene_root(&self.key)).as_str(),
+                &legend,
             )?;
             if self.road_copies_y_m != [0.0] {
                 rec.log_static(
@@ -1443,6 +1477,43 @@ impl RunTrace {
         }
         Ok(())
     }
+}
+
+/// `stations` (x, y, heading) with more between two neighbours wherever the road's height
+/// along the line between them (probed every half `step_m`) departs from the straight
+/// line by more than `tol_m`: stations every `step_m` there, at most `max_added` in all.
+pub(crate) fn refine_stations(
+    road: &dyn Road,
+    stations: Vec<[f64; 3]>,
+    tol_m: f64,
+    step_m: f64,
+    max_added: usize,
+) -> Vec<[f64; 3]> {
+    let mut out = Vec::with_capacity(stations.len());
+    let mut added = 0;
+    for w in stations.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        out.push(a);
+        let (ha, hb) = (road.height_m(a[0], a[1]), road.height_m(b[0], b[1]));
+        let at = |t: f64| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2]];
+        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+        // Probes every half step: an obstacle as short as the step is not missed.
+        let probes = ((2.0 * len / step_m).ceil() as usize).clamp(1, 1000);
+        let bumpy = (1..probes).any(|i| {
+            let t = i as f64 / probes as f64;
+            let p = at(t);
+            (road.height_m(p[0], p[1]) - (ha + t * (hb - ha))).abs() > tol_m
+        });
+        if bumpy && len > step_m {
+            let n = ((len / step_m) as usize).min(max_added.saturating_sub(added));
+            for i in 1..n {
+                out.push(at(i as f64 / n as f64));
+            }
+            added += n.saturating_sub(1);
+        }
+    }
+    out.extend(stations.last());
+    out
 }
 
 /// Half width of the drawn road strip, m (a track of up to ~1.6 m and a margin).
@@ -1807,6 +1878,29 @@ impl Observer for RunTrace {
         if self.layout.is_some() {
             self.hand_over()?;
             self.log_road(road)?;
+            // The driven path, for the top-down view.
+            if self.path.len() >= 2 {
+                let pts: Vec<[f32; 3]> = self
+                    .path
+                    .iter()
+                    .map(|p| {
+                        [
+                            p[0] as f32,
+                            p[1] as f32,
+                            (road.height_m(p[0], p[1]) + 0.05) as f32,
+                        ]
+                    })
+                    .collect();
+                let [r, g, b] = self.color;
+                for rec in &self.recorder.streams {
+                    rec.log_static(
+                        format!("{}/path", scene_root(&self.key)).as_str(),
+                        &rerun::LineStrips3D::new([pts.clone()])
+                            .with_colors([rerun::Color::from_rgb(r, g, b)])
+                            .with_radii([0.02f32]),
+                    )?;
+                }
+            }
             if let (Some(vals), Some((t0, t1)), Some(l)) =
                 (&self.groove_mm, self.recorded_s, &self.layout)
             {
@@ -2018,6 +2112,21 @@ pub fn merge_ranges(into: &mut SeriesRanges, other: &SeriesRanges) {
     }
 }
 
+/// The extent (x min, x max, y min, y max) of the driven paths of `runs` (samples per
+/// run, in run order), each shifted by its scene's sideways offset, m.
+pub fn path_bounds_m<'a>(runs: impl IntoIterator<Item = &'a [Sample]>) -> Option<[f64; 4]> {
+    let mut b: Option<[f64; 4]> = None;
+    for (i, samples) in runs.into_iter().enumerate() {
+        let dy = f64::from(run_offset_y_m(i));
+        for s in samples {
+            let (x, y) = (s.position_m[0], s.position_m[1] + dy);
+            let e = b.get_or_insert([x, x, y, y]);
+            *e = [e[0].min(x), e[1].max(x), e[2].min(y), e[3].max(y)];
+        }
+    }
+    b
+}
+
 /// Sideways offset of run `index`'s scene in a recording, m (cars side by side, 5 m apart).
 pub fn run_offset_y_m(index: usize) -> f32 {
     5.0 * index as f32
@@ -2081,7 +2190,50 @@ impl LayoutSpec {
                 .first()
                 .map_or_else(|| "chassis".into(), |s| s.vehicle.chassis_link.clone()),
             kinds: setups.iter().map(|s| RunKind::of(&s.dampers)).collect(),
+            overview_corner: 0,
+            path_bounds_m: None,
+            vehicle_half_m: setups
+                .first()
+                .and_then(|s| {
+                    let link = s.vehicle.urdf.links.get(&s.vehicle.chassis_link)?;
+                    link.visuals
+                        .iter()
+                        .filter_map(|v| match v.geometry {
+                            LinkGeometry::Box { size_m } => Some(size_m),
+                            _ => None,
+                        })
+                        .max_by(|a, b| (a[0] * a[1]).total_cmp(&(b[0] * b[1])))
+                        .map(|b| b.map(|x| (0.5 * x) as f32))
+                })
+                .unwrap_or([2.2, 0.9, 0.3]),
             ranges: SeriesRanges::new(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::refine_stations;
+    use crate::road::Road;
+
+    /// The shipped 20 mm cleat lies between two stations 0.3 m apart (19.8 and 20.1 m);
+    /// refined, the mesh has stations on it (issue 24: it was absent), and a flat stretch
+    /// gets none.
+    #[test]
+    fn a_short_obstacle_gets_stations_of_its_own() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let road = crate::road::load_road(&root.join("roads/cleat_20mm.toml")).unwrap();
+        let stations: Vec<[f64; 3]> = (0..100).map(|i| [0.3 * i as f64, 0.0, 0.0]).collect();
+        let on = |s: &[[f64; 3]]| {
+            s.iter()
+                .filter(|p| road.height_m(p[0], p[1]) > 0.019)
+                .count()
+        };
+        assert_eq!(on(&stations), 0, "the coarse stations miss the cleat");
+        let refined = refine_stations(&road, stations.clone(), 0.008, 0.02, 20_000);
+        assert!(on(&refined) >= 1, "no station on the cleat");
+        // Only the stretch around the cleat is refined (15 stations 2 cm apart over 0.3 m).
+        assert!(refined.len() <= stations.len() + 16, "{}", refined.len());
+        assert!(refined.windows(2).all(|w| w[1][0] > w[0][0]), "in order");
     }
 }

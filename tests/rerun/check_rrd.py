@@ -106,7 +106,9 @@ by_class = {}
 for p, e in views.items():
     by_class.setdefault(e["class_identifier"][0], []).append((p, e))
 assert "3D" in by_class, "no 3-D view"
-view3d = by_class["3D"][0][0]
+# The chase view (a recording may also hold a top-down view of the paths, untracked).
+chase = [p for p, _ in by_class["3D"] if (bp.get(f"{p}/EyeControls3D", {}).get("tracking_entity") or [""])[0]]
+view3d = chase[0] if chase else by_class["3D"][0][0]
 eye = bp.get(f"{view3d}/EyeControls3D", {})
 tracked = (eye.get("tracking_entity") or [""])[0]
 assert tracked.endswith("/camera_target"), f"the 3-D camera tracks nothing ({eye})"
