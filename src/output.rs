@@ -27,8 +27,14 @@ pub fn partial_path(dest: &Path) -> PathBuf {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     // The process id keeps two commands writing into one directory from finishing each
-    // other's files.
-    dest.with_file_name(format!("{PARTIAL_PREFIX}{}.{name}", std::process::id()))
+    // other's files, the sequence number two threads of one process writing one output
+    // (a sweep's workers building the same damper file).
+    static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let seq = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    dest.with_file_name(format!(
+        "{PARTIAL_PREFIX}{}-{seq}.{name}",
+        std::process::id()
+    ))
 }
 
 /// A file being written under its temporary name; [`Staged::commit`] renames it into
@@ -271,7 +277,7 @@ pub fn check_extra_output(
     Ok(())
 }
 
-/// Remove `.partial.PID.NAME` files of `dest` left by processes that no longer run (an
+/// Remove `.partial.PID-SEQ.NAME` files of `dest` left by processes that no longer run (an
 /// interrupted command), for outputs outside a prepared directory (`--rrd`).
 pub fn clear_stale_partials(dest: &Path) {
     let (Some(dir), Some(name)) = (dest.parent(), dest.file_name()) else {
@@ -294,6 +300,8 @@ pub fn clear_stale_partials(dest: &Path) {
         let Some((pid, n)) = rest.split_once('.') else {
             continue;
         };
+        // `PID-SEQ` (see [`partial_path`]).
+        let pid = pid.split_once('-').map_or(pid, |(p, _)| p);
         if n == name
             && let Ok(pid) = pid.parse::<u32>()
             && !process_runs(pid)

@@ -364,11 +364,23 @@ fn an_interrupted_run_leaves_only_partial_files_and_the_next_run_clears_them() {
         .spawn()
         .unwrap();
     // Wait until the run is under way (its time series has started), then kill it.
-    let partial = out
-        .path()
-        .join(format!(".partial.{}.timeseries.csv", child.id()));
+    // `.partial.PID-SEQ.timeseries.csv` (output::partial_path).
+    let prefix = format!(".partial.{}-", child.id());
+    let partial_size = || {
+        std::fs::read_dir(out.path())
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter(|e| {
+                let n = e.file_name().to_string_lossy().into_owned();
+                n.starts_with(&prefix) && n.ends_with(".timeseries.csv")
+            })
+            .filter_map(|e| e.metadata().ok().map(|m| m.len()))
+            .max()
+            .unwrap_or(0)
+    };
     for _ in 0..200 {
-        if std::fs::metadata(&partial).is_ok_and(|m| m.len() > 100_000) {
+        if partial_size() > 100_000 {
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(50));

@@ -1359,9 +1359,8 @@ impl RunTrace {
             .collect();
         // Obstacles shorter than the stations' spacing (a 20 mm cleat between stations
         // 0.3 m apart) get stations of their own: where the road between two stations
-        // departs from the straight line between them by more than 8 mm (more than a
-        // class D road does over 0.3 m), stations every
-        // 2 cm (at most 20,000 added).
+        // has an edge (a step of more than 8 mm within 1 cm), stations every 2 cm (at
+        // most 20,000 added).
         let stations = refine_stations(road, stations, 0.008, 0.02, 20_000);
         let n_lat = (2.0 * ROAD_HALF_WIDTH_M / 0.4).round() as usize + 1;
         let mut pos: Vec<[f32; 3]> = Vec::with_capacity(stations.len() * n_lat);
@@ -1479,9 +1478,10 @@ impl RunTrace {
     }
 }
 
-/// `stations` (x, y, heading) with more between two neighbours wherever the road's height
-/// along the line between them (probed every half `step_m`) departs from the straight
-/// line by more than `tol_m`: stations every `step_m` there, at most `max_added` in all.
+/// `stations` (x, y, heading) with more between two neighbours wherever the road between
+/// them (probed every half `step_m`) has an edge, a height step of more than `tol_m`
+/// between neighbouring probes (an obstacle): stations every `step_m` there, at most
+/// `max_added` in all.
 pub(crate) fn refine_stations(
     road: &dyn Road,
     stations: Vec<[f64; 3]>,
@@ -1494,15 +1494,20 @@ pub(crate) fn refine_stations(
     for w in stations.windows(2) {
         let (a, b) = (w[0], w[1]);
         out.push(a);
-        let (ha, hb) = (road.height_m(a[0], a[1]), road.height_m(b[0], b[1]));
+        let ha = road.height_m(a[0], a[1]);
         let at = |t: f64| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2]];
         let len = (b[0] - a[0]).hypot(b[1] - a[1]);
         // Probes every half step: an obstacle as short as the step is not missed.
         let probes = ((2.0 * len / step_m).ceil() as usize).clamp(1, 1000);
-        let bumpy = (1..probes).any(|i| {
-            let t = i as f64 / probes as f64;
-            let p = at(t);
-            (road.height_m(p[0], p[1]) - (ha + t * (hb - ha))).abs() > tol_m
+        // An edge: a height step of more than `tol_m` between neighbouring probes (a slope
+        // of 0.8 at 2 cm steps; random roads and humps are far gentler at that scale).
+        let mut prev = ha;
+        let bumpy = (1..=probes).any(|i| {
+            let p = at(i as f64 / probes as f64);
+            let h = road.height_m(p[0], p[1]);
+            let edge = (h - prev).abs() > tol_m;
+            prev = h;
+            edge
         });
         if bumpy && len > step_m {
             let n = ((len / step_m) as usize).min(max_added.saturating_sub(added));
