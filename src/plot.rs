@@ -69,6 +69,42 @@ fn colors<'a>(series: impl IntoIterator<Item = &'a Series>) -> Vec<RGBColor> {
         .collect()
 }
 
+/// A titled chart on linear axes over `x` and `y`, its mesh labelled (the line and scatter
+/// plots' common frame; `y_label_px` wide for the y tick labels).
+fn linear_chart<'a>(
+    area: &DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    x: (f64, f64),
+    y: (f64, f64),
+    y_label_px: u32,
+) -> anyhow::Result<
+    ChartContext<
+        'a,
+        BitMapBackend<'a>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 24))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(y_label_px)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style(("sans-serif", 15))
+        .draw()?;
+    Ok(chart)
+}
+
+/// Shade of a band, and of its legend box.
+const BAND_COLOR: RGBColor = RGBColor(120, 200, 120);
+const BAND_LEGEND_COLOR: RGBColor = RGBColor(190, 230, 190);
+
 /// Width of the legend panel right of every plot, px: legends off the data.
 const LEGEND_W: u32 = 250;
 
@@ -207,20 +243,9 @@ fn draw_lines(
                     .flat_map(|b| [b.from, b.to]),
             ),
     );
-    let mut chart = ChartBuilder::on(&plot_area)
-        .caption(title, ("sans-serif", 24))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .label_style(("sans-serif", 15))
-        .draw()?;
+    let mut chart = linear_chart(&plot_area, title, x_label, y_label, (x0, x1), (y0, y1), 70)?;
     let mut entries = Vec::new();
-    let band_c = RGBColor(120, 200, 120);
+    let band_c = BAND_COLOR;
     for b in bands {
         let corners = if b.across_y {
             [(x0, b.from), (x1, b.to)]
@@ -240,7 +265,7 @@ fn draw_lines(
     entries.extend(
         bands
             .iter()
-            .map(|b| (b.label.clone(), RGBColor(190, 230, 190), Mark::Box)),
+            .map(|b| (b.label.clone(), BAND_LEGEND_COLOR, Mark::Box)),
     );
     legend_panel(&legend_area, &entries)?;
     root.present()?;
@@ -303,7 +328,7 @@ pub fn log_log_plot(
         for b in bands {
             chart.draw_series(std::iter::once(Rectangle::new(
                 [(b.from.max(x0), y0), (b.to.min(x1), y1)],
-                RGBColor(120, 200, 120).mix(0.18).filled(),
+                BAND_COLOR.mix(0.18).filled(),
             )))?;
         }
         let cs = colors(series);
@@ -317,7 +342,7 @@ pub fn log_log_plot(
         entries.extend(
             bands
                 .iter()
-                .map(|b| (b.label.clone(), RGBColor(190, 230, 190), Mark::Box)),
+                .map(|b| (b.label.clone(), BAND_LEGEND_COLOR, Mark::Box)),
         );
         legend_panel(&legend_area, &entries)?;
         root.present()?;
@@ -486,18 +511,7 @@ pub fn scatter_plot(
         let all = || clouds.iter().chain(lines).flat_map(|s| s.points.iter());
         let (x0, x1) = range(all().map(|q| q.0));
         let (y0, y1) = range(all().map(|q| q.1));
-        let mut chart = ChartBuilder::on(&plot_area)
-            .caption(title, ("sans-serif", 24))
-            .margin(15)
-            .x_label_area_size(45)
-            .y_label_area_size(80)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
-        chart
-            .configure_mesh()
-            .x_desc(x_label)
-            .y_desc(y_label)
-            .label_style(("sans-serif", 15))
-            .draw()?;
+        let mut chart = linear_chart(&plot_area, title, x_label, y_label, (x0, x1), (y0, y1), 80)?;
         let mut entries = Vec::new();
         let cs = colors(clouds.iter().chain(lines));
         for (s, c) in clouds.iter().zip(&cs) {
