@@ -87,11 +87,13 @@ pub struct View {
     origin: String,
     contents: Vec<String>,
     properties: Vec<(&'static str, Vec<rerun::SerializedComponentBatch>)>,
-    pub(crate) overrides: Vec<(String, rerun::blueprint::Visualizer)>,
+    /// Per entity, components overriding those of its visualizer in this view.
+    pub(crate) overrides: Vec<(String, Vec<rerun::SerializedComponentBatch>)>,
 }
 
 impl View {
-    /// A view of `class` ("TimeSeries", "3D", "TextDocument", …).
+    /// A view of `class` ("TimeSeries", "3D", "TextDocument", …) rooted at `origin` (empty:
+    /// none set, the viewer's root; its contents then name their entities in full).
     pub fn new(class: &'static str, name: impl Into<String>, origin: impl Into<String>) -> Self {
         Self {
             id: rerun::external::uuid::Uuid::new_v4(),
@@ -117,14 +119,17 @@ impl View {
         self
     }
 
-    /// Override how `entity` is drawn in this view (e.g. a `SeriesLines` with per-series
-    /// colours and names).
+    /// Override how `entity` is drawn in this view: `components` (e.g. a `SeriesLines`
+    /// with per-series colours and names) replace the entity's own for the visualizer the
+    /// viewer picks for it (its first; for a `Scalars` entity with a `SeriesLines` style,
+    /// the series lines).
     pub fn override_entity(
         mut self,
         entity: impl Into<String>,
-        visualizer: rerun::blueprint::Visualizer,
+        components: &dyn AsComponents,
     ) -> Self {
-        self.overrides.push((entity.into(), visualizer));
+        self.overrides
+            .push((entity.into(), components.as_serialized_batches()));
         self
     }
 
@@ -200,12 +205,12 @@ impl Node {
                             .map(|q| bpc::QueryExpression(q.as_str().into())),
                     ),
                 )?;
-                s.log(
-                    v.path(),
-                    &bp::ViewBlueprint::new(bpc::ViewClass(v.class.into()))
-                        .with_display_name(v.name.as_str())
-                        .with_space_origin(v.origin.as_str()),
-                )?;
+                let mut view = bp::ViewBlueprint::new(bpc::ViewClass(v.class.into()))
+                    .with_display_name(v.name.as_str());
+                if !v.origin.is_empty() {
+                    view = view.with_space_origin(v.origin.as_str());
+                }
+                s.log(v.path(), &view)?;
                 for (name, batches) in &v.properties {
                     s.log_serialized_batches(
                         format!("{}/{name}", v.path()),
@@ -213,18 +218,21 @@ impl Node {
                         batches.iter().cloned(),
                     )?;
                 }
-                for (entity, vis) in &v.overrides {
-                    let base = bp::ViewContents::blueprint_base_visualizer_path_for_entity(
-                        v.id,
-                        &EntityPath::from(entity.as_str()),
-                    );
-                    let path = base.join(&EntityPath::from_single_string(vis.id.0.to_string()));
-                    s.log(
-                        path.clone(),
-                        &bp::VisualizerInstruction::new(vis.visualizer_type.clone()),
-                    )?;
-                    s.log_serialized_batches(path, false, vis.overrides.iter().cloned())?;
-                    s.log(base, &bp::ActiveVisualizers::new([vis.id]))?;
+                for (entity, components) in &v.overrides {
+                    // At the path of the visualizer the viewer chooses for the entity itself
+                    // (its first, whose instruction id is derived from the entity path), so
+                    // that neither an `ActiveVisualizers` list nor a `VisualizerInstruction`
+                    // need be written: one entity of two components per view and run instead
+                    // of two of four (a blueprint component costs ~0.7 kB of a file, in its
+                    // chunk and in the file's footer).
+                    let entity = EntityPath::from(entity.as_str());
+                    let path =
+                        bp::ViewContents::blueprint_base_visualizer_path_for_entity(v.id, &entity)
+                            .join(&EntityPath::from_single_string(
+                                bpc::VisualizerInstructionId::new_deterministic(&entity, 0)
+                                    .to_string(),
+                            ));
+                    s.log_serialized_batches(path, false, components.iter().cloned())?;
                 }
             }
         }
@@ -252,6 +260,9 @@ pub fn send(rec: &RecordingStream, root: &Node) -> anyhow::Result<()> {
         .blueprint()
         .memory()?;
     bp_rec.set_time_sequence("blueprint", 0);
+    // The viewer reads a blueprint on its `blueprint` timeline; a wall-clock column in
+    // each of its ~450 chunks would only add bytes.
+    bp_rec.set_log_time_enabled(false);
     let root = match root {
         Node::View(_) => anyhow::bail!("the blueprint root must be a container"),
         Node::Container(_) => root,

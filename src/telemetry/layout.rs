@@ -123,6 +123,11 @@ pub fn camera_target(spec: &LayoutSpec) -> (String, [[f32; 3]; 2]) {
     )
 }
 
+/// The query of every run's entity of plotted quantity `path`.
+fn plots_query(path: &str) -> String {
+    format!("+ plots/{path}/**")
+}
+
 /// A time-series view of signal `signal` (of corner `corner`, for a per-corner group),
 /// for every run that records it.
 fn plot(spec: &LayoutSpec, title: String, signal: &str, corner: usize) -> View {
@@ -141,18 +146,16 @@ fn plot_with(
     let path = g.path;
     let series = g.index(signal, corner, spec.corners.len());
     let n = g.series(spec.corners.len());
-    let mut v = View::new("TimeSeries", title, format!("plots/{path}"));
+    // No origin (a time-series view draws no frames): its contents name the quantity's
+    // entities in full, one blueprint component less per plot (~0.7 kB of a recording).
+    let mut v = View::new("TimeSeries", title, "").contents(vec![plots_query(path)]);
     if let Some(r) = axis_range(spec, g, series, extra) {
         v = v.property("ScalarAxis", &bp::ScalarAxis::new().with_range(r));
     }
-    v = v.property(
-        "PlotLegend",
-        &bp::PlotLegend::new()
-            .with_corner(bpc::Corner2D::RightTop)
-            .with_visible(true),
-    );
+    // The legend: the viewer's own (shown, bottom right). Setting it costs a blueprint
+    // entity per plot, ~2 kB of a recording each (130 kB of a single run's 4.8 MB).
     // A long run's fast signals open on a trailing window; the slow ones show it whole.
-    if spec.duration_s > LONG_RUN_S && g.rate == super::Rate::Full {
+    if spec.duration_s > LONG_RUN_S && g.rate != super::Rate::Slow {
         let ns = |s: f64| datatypes::TimeInt((s * 1e9) as i64);
         v = v.property(
             "TimeAxis",
@@ -178,15 +181,10 @@ fn plot_with(
         let names = (0..n).map(|k| if k == series { label.as_str() } else { "" });
         v = v.override_entity(
             plot_entity(path, run),
-            rerun::blueprint::VisualizableArchetype::visualizer(
-                &rerun::SeriesLines::new()
-                    .with_colors(colors)
-                    .with_names(names)
-                    // Runs of different widths (the first narrowest), so that a run drawn
-                    // over a nearly identical one (the VSA and passive_soft inside the
-                    // grooves) leaves the other visible at its edges.
-                    .with_widths(std::iter::repeat_n(1.0 + 0.75 * i as f32, n)),
-            ),
+            // The run's line width is its entity's own (`super::run_line_width`).
+            &rerun::SeriesLines::new()
+                .with_colors(colors)
+                .with_names(names),
         );
     }
     v
@@ -205,23 +203,24 @@ fn piston(spec: &LayoutSpec, k: usize) -> View {
     if let Some(g) = &spec.groove_run {
         let e = plot_entity("groove_span_mm", g);
         v = v
-            .contents(vec!["$origin/**".into(), format!("+ {e}")])
+            .contents(vec![
+                plots_query(group_of("position_mm").path),
+                format!("+ {e}"),
+            ])
             .override_entity(
                 e,
-                rerun::blueprint::VisualizableArchetype::visualizer(
-                    &rerun::SeriesLines::new()
-                        .with_colors((0..2 * spec.corners.len()).map(|i| {
-                            if i / 2 == k {
-                                rerun::Color::from_rgb(170, 170, 170)
-                            } else {
-                                rerun::Color::from_unmultiplied_rgba(0, 0, 0, 0)
-                            }
-                        }))
-                        .with_names(
-                            (0..2 * spec.corners.len())
-                                .map(|i| if i / 2 == k { "groove span" } else { "" }),
-                        ),
-                ),
+                &rerun::SeriesLines::new()
+                    .with_colors((0..2 * spec.corners.len()).map(|i| {
+                        if i / 2 == k {
+                            rerun::Color::from_rgb(170, 170, 170)
+                        } else {
+                            rerun::Color::from_unmultiplied_rgba(0, 0, 0, 0)
+                        }
+                    }))
+                    .with_names(
+                        (0..2 * spec.corners.len())
+                            .map(|i| if i / 2 == k { "groove span" } else { "" }),
+                    ),
             );
     }
     v

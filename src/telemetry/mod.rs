@@ -225,6 +225,14 @@ pub fn run_color(index: usize) -> [u8; 3] {
     RUN_COLORS[index % RUN_COLORS.len()]
 }
 
+/// The line width of run `index` in the plots, points: runs of different widths (the first
+/// narrowest), so that a run drawn over a nearly identical one (the VSA and passive_soft
+/// inside the grooves) leaves the other visible at its edges. Set on the run's plot
+/// entities themselves, not per view.
+pub fn run_line_width(index: usize) -> f32 {
+    1.0 + 0.75 * index as f32
+}
+
 /// Largest rate of the 3-D scene (body poses, tyre arrows), Hz. The viewer draws at most
 /// ~60 frames per second, and the motions drawn (body, wheel hop at 10–15 Hz) are resolved
 /// at 100 Hz; the plots keep the full recording rate.
@@ -264,6 +272,8 @@ pub(crate) struct Signal {
 pub(crate) enum Rate {
     /// At the recording rate.
     Full,
+    /// At most at [`BODY_RATE_HZ`] (the body's attitude: roll, pitch, sideslip, steering).
+    Body,
     /// At [`SLOW_RATE_HZ`] (oil temperature, heat, fade: they change over minutes; the
     /// forward speed), shown over the whole run.
     Slow,
@@ -541,10 +551,10 @@ chassis_group!(
             .seat_accel_body_m_s2[2]),
     ]
 );
-chassis_group!(
-    ANGLE,
-    "chassis/angle_deg",
-    [
+/// The body's attitude and the steering, at most at [`BODY_RATE_HZ`].
+pub(crate) const ANGLE: Group = Group {
+    path: "chassis/angle_deg",
+    signals: &[
         chassis_signal!("roll_deg", "roll_deg", 0.2, |s| s.attitude_rad[0] * DEG),
         chassis_signal!("pitch_deg", "pitch_deg", 0.2, |s| s.attitude_rad[1] * DEG),
         chassis_signal!("sideslip_deg", "sideslip_deg", 0.2, |s| s.sideslip_rad()
@@ -552,8 +562,11 @@ chassis_group!(
         chassis_signal!("steering_wheel_deg", "steering_wheel_deg", 2.0, |s| s
             .steering_wheel_rad
             * DEG),
-    ]
-);
+    ],
+    per_corner: false,
+    rate: Rate::Body,
+    needs: Needs::All,
+};
 chassis_group!(
     YAW_RATE,
     "chassis/yaw_rate_deg_s",
@@ -740,6 +753,15 @@ pub(crate) fn group_of(name: &str) -> &'static Group {
 /// Rate of the slow signals (oil temperature, heat, damping fade, forward speed), Hz.
 pub const SLOW_RATE_HZ: f64 = 10.0;
 
+/// Largest rate of the body's attitude (roll, pitch, sideslip) and the steering-wheel
+/// angle, Hz (the CSV's default rate). They are angles of a body of 1.4 t with its modes
+/// at 1–2 Hz, and a driver's input: drawn through their 200 Hz samples they differ from
+/// the step-rate data by at most 1.3 % of their range in the comfort, speed-bump and
+/// sine-with-dwell runs, 5 % at the pothole's sideslip spike (0.015°); the yaw rate, which
+/// a pothole jolts (35 % at 200 Hz), stays at the full rate. A run recorded more slowly
+/// (`--rrd-rate-hz`, long runs) records them at its rate.
+pub const BODY_RATE_HZ: f64 = 200.0;
+
 /// Damper velocity of the damping fade, m/s (extension): the fade is the damper's force at
 /// this velocity less its force at rest (the gas spring's), at the piston position of the
 /// run's first recorded row and the oil temperature of the moment, over the same at the
@@ -765,6 +787,8 @@ pub const MAX_DEFAULT_ROWS: usize = 60_000;
 struct Block {
     /// Times of the plot rows.
     times: Vec<f64>,
+    /// Times of the body groups' rows ([`BODY_RATE_HZ`]).
+    body_times: Vec<f64>,
     /// Times of the slow groups' rows.
     slow_times: Vec<f64>,
     /// Per plot entity, its series' values row after row.
@@ -782,6 +806,7 @@ impl Block {
     /// Empty every column, keeping its allocation.
     fn clear(&mut self) {
         self.times.clear();
+        self.body_times.clear();
         self.slow_times.clear();
         self.scalars.iter_mut().for_each(Vec::clear);
         self.scene_times.clear();
@@ -805,6 +830,8 @@ struct Layout {
         rapier3d_f64::math::Pose,
     )>,
     corners: Vec<String>,
+    /// The chassis link (the dampers are drawn in its frame).
+    chassis_link: String,
     /// The groups recorded, one per scalar column.
     groups: Vec<&'static Group>,
     /// Plot entity (under `plots/`) and number of series it holds, one per scalar column.
@@ -845,16 +872,26 @@ pub fn plot_entity(path: &str, run: &str) -> String {
     format!("plots/{path}/{run}")
 }
 
+/// The dampers' entity under scene `scene` (`runs/<run>/`): a child of the chassis link's,
+/// drawn in its frame.
+fn dampers_entity(scene: &str, chassis_link: &str) -> String {
+    format!("{scene}vehicle/{chassis_link}/dampers")
+}
+
 /// The 3-D scene root of run `run`.
 pub fn scene_root(run: &str) -> String {
     format!("runs/{run}")
 }
 
-/// Rows per block handed to the sender thread.
-/// Measured with `cargo bench --bench recording`: 500-row blocks cost clearly more (Rerun
-/// encodes every chunk with its own schema), 2000–10000 rows were within the noise of each
-/// other with 2000 a little ahead (less work left after the last step).
-pub const BLOCK_ROWS: usize = 2000;
+/// Rows per block handed to the sender thread: every block is a chunk per entity, and a
+/// chunk costs ~1.5 kB of a file whatever it holds (its schema, its row in the file's
+/// manifest), ~25 kB a block for a full car's ~20 entities: 1.3 % of a block of 2000 rows,
+/// 0.3 % of one of 10,000. The simulation runs at ~50× real time, so a live viewer still
+/// gets a block about every 0.2 s of wall time.
+/// Measured with `cargo bench --bench recording`: 500-row blocks cost clearly more time
+/// (Rerun encodes every chunk with its own schema), 2000–10000 rows were within the noise
+/// of each other.
+pub const BLOCK_ROWS: usize = 10_000;
 
 fn send_block(rec: &RecordingStream, l: &Layout, b: &Block) -> anyhow::Result<()> {
     if !b.scene_times.is_empty() {
@@ -878,7 +915,7 @@ fn send_block(rec: &RecordingStream, l: &Layout, b: &Block) -> anyhow::Result<()
                 [column.clone()],
                 a.columns(std::iter::repeat_n(l.corners.len(), b.scene_times.len()))?,
             )?;
-            let e = format!("{}vehicle/dampers", l.scene);
+            let e = dampers_entity(l.scene.as_str(), &l.chassis_link);
             let d = rerun::LineStrips3D::update_fields()
                 .with_strips(b.dampers.iter().map(|d| d.0))
                 .with_colors(b.dampers.iter().map(|d| d.1));
@@ -889,24 +926,71 @@ fn send_block(rec: &RecordingStream, l: &Layout, b: &Block) -> anyhow::Result<()
             )?;
         }
     }
-    // One time column per rate and block; its buffer is shared by every entity's chunk.
-    let full = rerun::TimeColumn::new_duration_secs("sim_time", b.times.iter().copied());
-    let slow = rerun::TimeColumn::new_duration_secs("sim_time", b.slow_times.iter().copied());
-    for (((p, n), v), g) in l.scalar_paths.iter().zip(&b.scalars).zip(&l.groups) {
-        let (column, rows) = match g.rate {
-            Rate::Full => (&full, b.times.len()),
-            Rate::Slow => (&slow, b.slow_times.len()),
-        };
-        if rows == 0 {
+    // One time column per block; its buffer is shared by every entity's chunk.
+    send_scalars(rec, l, Rate::Full, &b.times, &b.scalars)?;
+    send_scalars(rec, l, Rate::Body, &b.body_times, &b.scalars)
+}
+
+/// Send the rows of the groups of rate `rate`: `times`, and per group (in the layout's
+/// order) its series' values row after row (the other groups' ignored).
+fn send_scalars(
+    rec: &RecordingStream,
+    l: &Layout,
+    rate: Rate,
+    times: &[f64],
+    scalars: &[Vec<f64>],
+) -> anyhow::Result<()> {
+    if times.is_empty() {
+        return Ok(());
+    }
+    let column = rerun::TimeColumn::new_duration_secs("sim_time", times.iter().copied());
+    for (((p, n), v), g) in l.scalar_paths.iter().zip(scalars).zip(&l.groups) {
+        if g.rate != rate {
             continue;
         }
         rec.send_columns(
             l.plot(p).as_str(),
             [column.clone()],
-            rerun::Scalars::new(v.iter().copied()).columns(std::iter::repeat_n(*n, rows))?,
+            rerun::Scalars::new(v.iter().copied()).columns(std::iter::repeat_n(*n, times.len()))?,
         )?;
     }
     Ok(())
+}
+
+/// Most rows of the slow groups gathered before they are sent ([`SLOW_RATE_HZ`]: 10 s).
+/// A block of [`BLOCK_ROWS`] holds only a few of their rows, and every chunk costs ~2 kB
+/// of a file whatever it holds, so they are gathered across blocks.
+pub const SLOW_BLOCK_ROWS: usize = 100;
+
+/// The slow groups' rows, gathered across blocks by the sender thread.
+#[derive(Default)]
+struct SlowRows {
+    times: Vec<f64>,
+    /// Per group (the layout's order), its values row after row; empty for the others.
+    scalars: Vec<Vec<f64>>,
+}
+
+impl SlowRows {
+    /// Take the slow rows of `b`.
+    fn append(&mut self, l: &Layout, b: &Block) {
+        self.scalars.resize_with(b.scalars.len(), Vec::new);
+        self.times.extend_from_slice(&b.slow_times);
+        for ((mine, theirs), g) in self.scalars.iter_mut().zip(&b.scalars).zip(&l.groups) {
+            if g.rate == Rate::Slow {
+                mine.extend_from_slice(theirs);
+            }
+        }
+    }
+
+    /// Send what is gathered to `recs` and start again.
+    fn send(&mut self, recs: &[RecordingStream], l: &Layout) -> anyhow::Result<()> {
+        for rec in recs {
+            send_scalars(rec, l, Rate::Slow, &self.times, &self.scalars)?;
+        }
+        self.times.clear();
+        self.scalars.iter_mut().for_each(Vec::clear);
+        Ok(())
+    }
 }
 
 /// A run observer that records into a [`Recorder`].
@@ -916,8 +1000,12 @@ pub struct RunTrace {
     /// Its entity-path element ([`run_key`]).
     key: String,
     color: [u8; 3],
+    /// Its plot line width ([`run_line_width`]).
+    line_width: f32,
     every: usize,
     scene_every: usize,
+    /// Every how many steps the body groups are recorded (set from the step at init).
+    body_every: usize,
     /// Every how many steps the slow groups are recorded (set from the step at init).
     slow_every: usize,
     count: usize,
@@ -1043,8 +1131,10 @@ impl RunTrace {
             key: run_key(&name),
             name,
             color: run_color(index),
+            line_width: run_line_width(index),
             every,
             scene_every: scene_every.max(every),
+            body_every: every,
             slow_every: 1,
             count: 0,
             dampers: Vec::new(),
@@ -1252,6 +1342,7 @@ impl RunTrace {
         let scene_cap = cap / (self.scene_every / self.every).max(1) + 1;
         Block {
             times: Vec::with_capacity(cap),
+            body_times: Vec::new(),
             slow_times: Vec::new(),
             scalars: l
                 .scalar_paths
@@ -1527,10 +1618,14 @@ pub const ROAD_HALF_WIDTH_M: f64 = 2.4;
 /// Every how many steps the 3-D scene is recorded, for plots recorded every `every` steps
 /// at step `dt_s` (a multiple of `every`, at most [`SCENE_RATE_HZ`]).
 pub fn scene_every(every: usize, dt_s: f64) -> usize {
+    rate_every(every, dt_s, SCENE_RATE_HZ)
+}
+
+/// Every how many steps something is recorded at most at `max_hz`, for plots recorded
+/// every `every` steps at step `dt_s`: a multiple of `every`.
+pub fn rate_every(every: usize, dt_s: f64, max_hz: f64) -> usize {
     let every = every.max(1);
-    let k = (1.0 / (SCENE_RATE_HZ * dt_s * every as f64))
-        .ceil()
-        .max(1.0) as usize;
+    let k = (1.0 / (max_hz * dt_s * every as f64)).ceil().max(1.0) as usize;
     every * k
 }
 
@@ -1592,6 +1687,7 @@ impl Observer for RunTrace {
             .map(|g| (g.path.to_string(), g.series(corners.len())))
             .collect();
         self.slow_every = ((1.0 / (SLOW_RATE_HZ * info.dt_s)).round() as usize).max(1);
+        self.body_every = rate_every(self.every, info.dt_s, BODY_RATE_HZ);
         self.dampers = world.dampers();
         self.chassis_link = world.config.chassis_link.clone();
         self.damper_mounts = damper_mounts(world);
@@ -1610,6 +1706,7 @@ impl Observer for RunTrace {
             links: owners,
             link_bodies,
             corners: corners.clone(),
+            chassis_link: world.config.chassis_link.clone(),
             groups: groups.clone(),
             scalar_paths,
         };
@@ -1624,20 +1721,17 @@ impl Observer for RunTrace {
             )?;
             for (v, on_chassis) in &visuals {
                 let e = format!("{}vehicle/{}", layout.scene, v.entity);
-                rec.log_static(
-                    e.as_str(),
-                    &rerun::Transform3D::from_translation_rotation(
-                        v.origin.0,
-                        rerun::Quaternion::from_xyzw(v.origin.1),
-                    ),
-                )?;
+                let pose = rerun::Transform3D::from_translation_rotation(
+                    v.origin.0,
+                    rerun::Quaternion::from_xyzw(v.origin.1),
+                );
                 // The body in the run's colour, the first box labelled with the run's name.
                 let c = if *on_chassis {
                     run_color
                 } else {
                     color(v.rgba)
                 };
-                match &v.geometry {
+                let shape: Option<Box<dyn rerun::AsComponents>> = match &v.geometry {
                     LinkGeometry::Box { size_m } => {
                         let mut bx = rerun::Boxes3D::from_sizes([[
                             size_m[0] as f32,
@@ -1649,23 +1743,26 @@ impl Observer for RunTrace {
                             bx = bx.with_labels([self.name.as_str()]).with_show_labels(true);
                             labelled = true;
                         }
-                        rec.log_static(e.as_str(), &bx)?
+                        Some(Box::new(bx))
                     }
                     LinkGeometry::Cylinder { radius_m, length_m }
-                    | LinkGeometry::Capsule { radius_m, length_m } => rec.log_static(
-                        e.as_str(),
-                        &rerun::Cylinders3D::from_lengths_and_radii(
+                    | LinkGeometry::Capsule { radius_m, length_m } => Some(Box::new(
+                        rerun::Cylinders3D::from_lengths_and_radii(
                             [*length_m as f32],
                             [*radius_m as f32],
                         )
                         .with_colors([c]),
-                    )?,
-                    LinkGeometry::Sphere { radius_m } => rec.log_static(
-                        e.as_str(),
-                        &rerun::Ellipsoids3D::from_radii([*radius_m as f32]).with_colors([c]),
-                    )?,
-                    LinkGeometry::Mesh { .. } => {}
-                }
+                    )),
+                    LinkGeometry::Sphere { radius_m } => Some(Box::new(
+                        rerun::Ellipsoids3D::from_radii([*radius_m as f32]).with_colors([c]),
+                    )),
+                    LinkGeometry::Mesh { .. } => None,
+                };
+                // Pose and shape in one row: one chunk per visual (a chunk costs ~2 kB of
+                // a file whatever it holds).
+                let mut row: Vec<&dyn rerun::AsComponents> = vec![&pose];
+                row.extend(shape.as_deref());
+                rec.log_static(e.as_str(), &row)?;
             }
             rec.log_static(
                 format!("{}vehicle/tire_forces", layout.scene).as_str(),
@@ -1681,7 +1778,7 @@ impl Observer for RunTrace {
             // The dampers: a thick line between the mounts, its colour the bypass's state
             // (see [`bypass_color`]), logged with the poses.
             rec.log_static(
-                format!("{}vehicle/dampers", layout.scene).as_str(),
+                dampers_entity(&layout.scene, &self.chassis_link).as_str(),
                 &rerun::LineStrips3D::update_fields().with_radii([0.03f32]),
             )?;
             // Per plot entity: legend names, the run's colour, and which CSV column each
@@ -1711,7 +1808,14 @@ impl Observer for RunTrace {
                         scales.push(scale);
                     }
                 }
-                log_series_meta(rec, &layout.plot(g.path), &names, run_color, &cols, &scales)?;
+                log_series_meta(
+                    rec,
+                    &layout.plot(g.path),
+                    &names,
+                    (run_color, self.line_width),
+                    &cols,
+                    &scales,
+                )?;
             }
             // The groove span, start and end per corner: two rows (run start and end) draw
             // it as horizontal lines on the piston-position plots.
@@ -1738,22 +1842,27 @@ impl Observer for RunTrace {
         }
         self.groove_mm = groove;
         // Bounded: if the recording falls behind, the run waits for it instead of holding
-        // every unsent block in memory.
-        let (tx, rx) = mpsc::sync_channel::<Block>(4);
+        // every unsent block in memory (at most one waiting, one being sent, one filled).
+        let (tx, rx) = mpsc::sync_channel::<Block>(1);
         let (tx_spent, rx_spent) = mpsc::channel::<Block>();
         let streams = self.recorder.streams.clone();
         let l = layout.clone();
         let handle = std::thread::Builder::new()
             .name("rerun-sender".into())
             .spawn(move || -> anyhow::Result<()> {
+                let mut slow = SlowRows::default();
                 for block in rx {
                     for rec in &streams {
                         send_block(rec, &l, &block)?;
                     }
+                    slow.append(&l, &block);
+                    if slow.times.len() >= SLOW_BLOCK_ROWS {
+                        slow.send(&streams, &l)?;
+                    }
                     // The recorder may already be finished; then the block is just dropped.
                     let _ = tx_spent.send(block);
                 }
-                Ok(())
+                slow.send(&streams, &l)
             })?;
         self.worker = Some((tx, handle));
         self.spent = Some(rx_spent);
@@ -1796,6 +1905,11 @@ impl Observer for RunTrace {
             self.recorded_s = Some((self.recorded_s.map_or(s.time_s, |r| r.0), s.time_s));
             b.times.push(s.time_s);
         }
+        // A multiple of `every`: a body row is also a plot row.
+        let body = step.is_multiple_of(self.body_every);
+        if body {
+            b.body_times.push(s.time_s);
+        }
         // In the order of the layout's groups and of each group's signals (signal-major).
         for ((g, v), r) in layout
             .groups
@@ -1805,6 +1919,7 @@ impl Observer for RunTrace {
         {
             let due = match g.rate {
                 Rate::Full => plot,
+                Rate::Body => body,
                 Rate::Slow => slow,
             };
             if !due {
@@ -1852,20 +1967,21 @@ impl Observer for RunTrace {
                 ));
             }
             if let Some(chassis) = world.link_pose(&self.chassis_link) {
+                // In the chassis link's frame (the entity is its child): the top mounts stay
+                // put, and a row repeats most of the previous one's bytes.
                 for (c, m) in s.corners.iter().zip(&self.damper_mounts) {
-                    let w = |p: [f64; 3]| {
-                        let q = chassis * rapier3d_f64::glamx::DVec3::from(p);
-                        [q.x as f32, q.y as f32, q.z as f32]
-                    };
-                    let top = w(m.0);
+                    let f = |p: [f64; 3]| p.map(|x| x as f32);
+                    let top = f(m.0);
                     // The lower mount moves with the wheel (its travel times the damper's
                     // motion ratio, along the chassis' vertical); a slider corner's is
                     // the wheel centre.
                     let lower = if m.2 > 0.0 {
                         let l = m.1;
-                        w([l[0], l[1], l[2] + c.suspension_travel_m * m.2])
+                        f([l[0], l[1], l[2] + c.suspension_travel_m * m.2])
                     } else {
-                        c.wheel_center_m.map(|x| x as f32)
+                        let q =
+                            chassis.inverse() * rapier3d_f64::glamx::DVec3::from(c.wheel_center_m);
+                        f([q.x, q.y, q.z])
                     };
                     b.dampers
                         .push(([top, lower], bypass_color(c.damper.bypass_open_fraction)));
@@ -1978,28 +2094,25 @@ fn log_series_meta(
     rec: &RecordingStream,
     entity: &str,
     names: &[String],
-    color: rerun::Color,
+    (color, width): (rerun::Color, f32),
     csv_columns: &[String],
     csv_scales: &[f64],
 ) -> anyhow::Result<()> {
-    rec.log_static(
-        entity,
-        &rerun::SeriesLines::new()
-            .with_names(names.iter().map(String::as_str))
-            .with_colors(std::iter::repeat_n(color, names.len())),
-    )?;
-    rec.log_static(
-        entity,
-        &rerun::AnyValues::default()
-            .with_component::<rerun::components::Text>(
-                "vsasim.csv_columns",
-                csv_columns.iter().map(String::as_str),
-            )
-            .with_component::<rerun::components::Scalar>(
-                "vsasim.csv_scale",
-                csv_scales.iter().copied(),
-            ),
-    )?;
+    // One row, one chunk (a chunk costs ~2 kB of a file whatever it holds).
+    let style = rerun::SeriesLines::new()
+        .with_names(names.iter().map(String::as_str))
+        .with_colors(std::iter::repeat_n(color, names.len()))
+        .with_widths(std::iter::repeat_n(width, names.len()));
+    let provenance = rerun::AnyValues::default()
+        .with_component::<rerun::components::Text>(
+            "vsasim.csv_columns",
+            csv_columns.iter().map(String::as_str),
+        )
+        .with_component::<rerun::components::Scalar>(
+            "vsasim.csv_scale",
+            csv_scales.iter().copied(),
+        );
+    rec.log_static(entity, &[&style as &dyn rerun::AsComponents, &provenance])?;
     Ok(())
 }
 

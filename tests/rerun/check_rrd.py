@@ -118,7 +118,9 @@ series_views = by_class.get("TimeSeries", [])
 assert len(series_views) >= 10, f"only {len(series_views)} time-series views"
 for p, e in series_views:
     assert e.get("display_name", [""])[0], f"untitled view {p}"
-    assert bp.get(f"{p}/PlotLegend"), f"view {e['display_name']} has no legend setting"
+    # The viewer shows a plot's legend unless told not to (vsasim leaves it at its default).
+    legend = bp.get(f"{p}/PlotLegend", {})
+    assert legend.get("visible") in (None, [True], True), f"view {e['display_name']} hides its legend"
 ranged = [p for p, _ in series_views if bp.get(f"{p}/ScalarAxis", {}).get("range")]
 assert len(ranged) == len(series_views), f"{len(series_views) - len(ranged)} plots have no axis range"
 containers = {p: e for p, e in bp.items() if p.startswith("/container/")}
@@ -148,16 +150,26 @@ for p, e in series_views:
             continue  # the groove span
         visible = [i for i, c in enumerate(o["colors"]) if c & 0xFF]
         assert len(visible) == 1, f"view {title!r} shows {len(visible)} series of {target}"
+        # The legend names the run for the shown series and nothing for the hidden ones.
+        names = o.get("names") or []
+        assert len(names) == len(o["colors"]) and names[visible[0]], f"view {title!r}: legend {names}"
+        assert not any(n for i, n in enumerate(names) if i != visible[0]), f"view {title!r}: legend {names}"
         column = meta[target][0][visible[0]]
         first = title.split()[0]
         if first in corners and column:  # (the damping fade has no CSV column)
             assert column.startswith(first + "_"), f"view {title!r} shows {column}"
 for panel in ["/blueprint_panel", "/selection_panel", "/time_panel"]:
     assert bp.get(panel, {}).get("state"), f"{panel} state not set"
-for p in bp:
-    if "/ViewContents/overrides/" in p and p.endswith("/visualizers"):
-        target = p.split("/ViewContents/overrides")[1].rsplit("/visualizers", 1)[0]
-        assert target in entities, f"a view overrides {target}, which the recording lacks"
+# Overrides sit at the path of the visualizer the viewer picks for the entity itself, whose
+# instruction id is derived from the entity path and the visualizer's index (0: the
+# entity's only one): a UUID whose low 64 bits are that index. An override anywhere else
+# would be ignored and the view would draw every series of the entity.
+overrides = [q for q, o in bp.items() if "/ViewContents/overrides/" in q and "colors" in o]
+assert overrides, "no view overrides a series pick"
+for q in overrides:
+    target, instruction = q.split("/ViewContents/overrides")[1].rsplit("/visualizers/", 1)
+    assert target in entities, f"a view overrides {target}, which the recording lacks"
+    assert instruction.endswith("-0000-000000000000"), f"{q}: not the entity's first visualizer"
 print(
     f"blueprint: 3-D camera tracks {tracked}; tabs {tab_names}; "
     f"{len(series_views)} plots, all with axis ranges and legends"
