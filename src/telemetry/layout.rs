@@ -407,9 +407,16 @@ pub fn layout(spec: &LayoutSpec) -> Node {
         .with_look_target([2.0, y, 0.3])
         .with_eye_up([0.0, 0.0, 1.0])
         .with_tracking_entity(camera_target(spec).0);
-    let view3d = View::new("3D", "vehicle (camera follows the car)", "/")
-        .contents(vec!["+ runs/**".into()])
-        .property("EyeControls3D", &eye);
+    let view3d = View::new(
+        "3D",
+        format!(
+            "vehicle (camera follows the car) · {} (white; magenta: in the road plane)",
+            super::ARROW_SCALE_LABEL
+        ),
+        "/",
+    )
+    .contents(vec!["+ runs/**".into()])
+    .property("EyeControls3D", &eye);
     let summary = View::new(
         "TextDocument",
         if spec.runs.len() > 1 {

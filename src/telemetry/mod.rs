@@ -913,7 +913,10 @@ fn send_block(rec: &RecordingStream, l: &Layout, b: &Block) -> anyhow::Result<()
             rec.send_columns(
                 e.as_str(),
                 [column.clone()],
-                a.columns(std::iter::repeat_n(l.corners.len(), b.scene_times.len()))?,
+                a.columns(std::iter::repeat_n(
+                    2 * l.corners.len(),
+                    b.scene_times.len(),
+                ))?,
             )?;
             let e = dampers_entity(l.scene.as_str(), &l.chassis_link);
             let d = rerun::LineStrips3D::update_fields()
@@ -1351,7 +1354,7 @@ impl RunTrace {
                 .collect(),
             scene_times: Vec::with_capacity(scene_cap),
             poses: vec![Vec::with_capacity(scene_cap); l.links.len()],
-            arrows: Vec::with_capacity(scene_cap * l.corners.len()),
+            arrows: Vec::with_capacity(scene_cap * 2 * l.corners.len()),
             dampers: Vec::with_capacity(scene_cap * l.corners.len()),
         }
     }
@@ -1764,16 +1767,19 @@ impl Observer for RunTrace {
                 row.extend(shape.as_deref());
                 rec.log_static(e.as_str(), &row)?;
             }
+            // The tyre forces: per corner the force (white) and its road-plane part
+            // (magenta), logged with the poses.
+            let [fr, fg, fb] = TIRE_FORCE_COLOR;
+            let [pr, pg, pb] = TIRE_PLANE_FORCE_COLOR;
+            let n = corners.len();
             rec.log_static(
                 format!("{}vehicle/tire_forces", layout.scene).as_str(),
                 &rerun::Arrows3D::update_fields()
-                    // A light tint of the run's colour: visible against its car body.
-                    .with_colors([{
-                        let tint =
-                            |c: u8| u8::try_from((u16::from(c) + 3 * 255) / 4).unwrap_or(255);
-                        rerun::Color::from_rgb(tint(r), tint(g), tint(b))
-                    }])
-                    .with_radii([0.03]),
+                    .with_colors(
+                        std::iter::repeat_n(rerun::Color::from_rgb(fr, fg, fb), n)
+                            .chain(std::iter::repeat_n(rerun::Color::from_rgb(pr, pg, pb), n)),
+                    )
+                    .with_radii([TIRE_ARROW_RADIUS_M]),
             )?;
             // The dampers: a thick line between the mounts, its colour the bypass's state
             // (see [`bypass_color`]), logged with the poses.
@@ -1945,27 +1951,10 @@ impl Observer for RunTrace {
             for (i, (body, offset)) in layout.link_bodies.iter().enumerate() {
                 b.poses[i].push(pose32(&(world.body_pose(*body) * *offset)));
             }
-            let yaw = s.attitude_rad[2];
-            for c in &s.corners {
-                let o = [
-                    c.wheel_center_m[0] as f32,
-                    c.wheel_center_m[1] as f32,
-                    c.road_height_m as f32,
-                ];
-                // 1 m of arrow per 5 kN; the in-plane forces turned by the heading.
-                let (fx, fy) = (
-                    c.tire.fx_n * yaw.cos() - c.tire.fy_n * yaw.sin(),
-                    c.tire.fx_n * yaw.sin() + c.tire.fy_n * yaw.cos(),
-                );
-                b.arrows.push((
-                    o,
-                    [
-                        (fx / ARROW_N_PER_M) as f32,
-                        (fy / ARROW_N_PER_M) as f32,
-                        (c.tire.fz_n / ARROW_N_PER_M) as f32,
-                    ],
-                ));
-            }
+            // Per row: every corner's force, then every corner's road-plane part.
+            let arrows: Vec<[TireArrow; 2]> = s.corners.iter().map(tire_arrows).collect();
+            b.arrows.extend(arrows.iter().map(|a| a[0]));
+            b.arrows.extend(arrows.iter().map(|a| a[1]));
             if let Some(chassis) = world.link_pose(&self.chassis_link) {
                 // In the chassis link's frame (the entity is its child): the top mounts stay
                 // put, and a row repeats most of the previous one's bytes.
@@ -2086,8 +2075,56 @@ fn damper_mounts(world: &VehicleWorld) -> Vec<([f64; 3], [f64; 3], f64)> {
         .collect()
 }
 
-/// Scale of the tyre force arrows: newtons per metre of arrow (a 4 kN wheel load is 0.8 m).
-pub const ARROW_N_PER_M: f64 = 5000.0;
+/// Scale of the tyre force arrows: newtons per metre of arrow (a 4 kN wheel load is 0.4 m,
+/// a tenth of the car's length; a 1 g corner's 8 kN outer load 0.8 m).
+pub const ARROW_N_PER_M: f64 = 10_000.0;
+
+/// The scale of the tyre force arrows as a reviewer reads it (the 3-D view's title).
+pub const ARROW_SCALE_LABEL: &str = "tyre forces: 1 m = 10 kN";
+
+/// Colour of a tyre's force arrow: white, which no car (the runs' colours), damper (green
+/// to red), road (grey, blue, orange) or the dark background is.
+pub const TIRE_FORCE_COLOR: [u8; 3] = [255, 255, 255];
+
+/// Colour of the arrow of a tyre force's road-plane part (longitudinal and lateral):
+/// magenta, apart from the force's white and from the road.
+pub const TIRE_PLANE_FORCE_COLOR: [u8; 3] = [255, 60, 255];
+
+/// Radius of the tyre force arrows' shafts, m (4 cm: as thick as the dampers' lines).
+pub const TIRE_ARROW_RADIUS_M: f32 = 0.04;
+
+/// Height of the road-plane arrow above the contact point, m: a shaft's radius and a
+/// margin, so that the road mesh (linear between stations) does not bury it.
+pub const TIRE_PLANE_ARROW_LIFT_M: f64 = 0.06;
+
+/// An arrow: origin and vector, world, m.
+pub type TireArrow = ([f32; 3], [f32; 3]);
+
+/// A corner's two tyre force arrows ([`ARROW_N_PER_M`]): the tyre's force on the wheel
+/// from its contact point, and the force's part in the road plane (longitudinal and
+/// lateral, the turn's or the braking's) from [`TIRE_PLANE_ARROW_LIFT_M`] above the contact
+/// point.
+pub fn tire_arrows(c: &CornerOutput) -> [TireArrow; 2] {
+    let v = |x: [f64; 3]| x.map(|x| (x / ARROW_N_PER_M) as f32);
+    let p = c.contact_point_m;
+    let f = c.tire_force_w_n;
+    // The road's normal: from the contact point to the wheel centre (the contact point is
+    // the wheel centre moved along the normal onto the road).
+    let d = [0, 1, 2].map(|i| c.wheel_center_m[i] - p[i]);
+    let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let n = if len > 1e-9 {
+        d.map(|x| x / len)
+    } else {
+        [0.0, 0.0, 1.0]
+    };
+    let fn_ = f[0] * n[0] + f[1] * n[1] + f[2] * n[2];
+    let plane = [0, 1, 2].map(|i| f[i] - fn_ * n[i]);
+    let lifted = [0, 1, 2].map(|i| p[i] + TIRE_PLANE_ARROW_LIFT_M * n[i]);
+    [
+        (p.map(|x| x as f32), v(f)),
+        (lifted.map(|x| x as f32), v(plane)),
+    ]
+}
 
 /// Static series styling and CSV provenance of one plot entity.
 fn log_series_meta(
@@ -2331,8 +2368,59 @@ impl LayoutSpec {
 
 #[cfg(test)]
 mod tests {
-    use super::refine_stations;
+    use super::{ARROW_N_PER_M, TIRE_PLANE_ARROW_LIFT_M, refine_stations, tire_arrows};
     use crate::road::Road;
+    use crate::vehicle::CornerOutput;
+
+    fn close(a: [f32; 3], b: [f64; 3]) -> bool {
+        a.iter()
+            .zip(b)
+            .all(|(a, b)| (f64::from(*a) - b).abs() < 1e-6)
+    }
+
+    /// Issue 24: the arrows start at the contact patch, a 4 kN load is 0.4 m, and a
+    /// turn's lateral force shows both in the force's lean and as its own arrow along the
+    /// road, also on a slope (the road-plane part is perpendicular to the road's normal).
+    #[test]
+    fn tire_arrows_start_at_the_contact_patch_with_the_force_and_its_road_plane_part() {
+        let c = CornerOutput {
+            wheel_center_m: [10.0, 2.0, 0.31],
+            contact_point_m: [10.0, 2.0, 0.0],
+            tire_force_w_n: [500.0, 2500.0, 4000.0],
+            ..CornerOutput::default()
+        };
+        let [force, plane] = tire_arrows(&c);
+        assert!(close(force.0, [10.0, 2.0, 0.0]), "{force:?}");
+        assert!(close(force.1, [0.05, 0.25, 0.4]), "{force:?}");
+        assert!(
+            (ARROW_N_PER_M - 10_000.0).abs() < 1e-9,
+            "the scale the title names"
+        );
+        assert!(
+            close(plane.0, [10.0, 2.0, TIRE_PLANE_ARROW_LIFT_M]),
+            "{plane:?}"
+        );
+        assert!(close(plane.1, [0.05, 0.25, 0.0]), "{plane:?}");
+        // A road sloping 10° about the x axis: the normal leans to -y.
+        let (s, co) = 10f64.to_radians().sin_cos();
+        let n = [0.0, -s, co];
+        let sloped = CornerOutput {
+            wheel_center_m: [0.31 * n[0], 0.31 * n[1], 0.31 * n[2]],
+            contact_point_m: [0.0; 3],
+            tire_force_w_n: [0.0, 1000.0 * co + 4000.0 * n[1], 1000.0 * s + 4000.0 * n[2]],
+            ..CornerOutput::default()
+        };
+        let [_, plane] = tire_arrows(&sloped);
+        let along_n: f64 = plane.1.iter().zip(n).map(|(a, b)| f64::from(*a) * b).sum();
+        assert!(along_n.abs() < 1e-6, "{plane:?}");
+        let len = plane
+            .1
+            .iter()
+            .map(|x| f64::from(*x).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!((len - 0.1).abs() < 1e-6, "the 1 kN lateral force: {len}");
+    }
 
     /// The shipped 20 mm cleat lies between two stations 0.3 m apart (19.8 and 20.1 m);
     /// refined, the mesh has stations on it (issue 24: it was absent), and a flat stretch

@@ -113,6 +113,12 @@ pub struct CornerOutput {
     pub road_height_m: f64,
     /// Wheel centre position, world, m.
     pub wheel_center_m: [f64; 3],
+    /// Where the tyre's force acts: the contact point under the wheel centre (of the
+    /// enveloping contact, if any), world, m.
+    pub contact_point_m: [f64; 3],
+    /// The tyre's force on the wheel, world, N: `tire.fx_n` along the wheel's heading and
+    /// `tire.fy_n` across it (both in the road plane), `tire.fz_n` along the road's normal.
+    pub tire_force_w_n: [f64; 3],
     /// Power dissipated by the damper (hydraulic force × velocity), W.
     pub damper_power_w: f64,
     /// The semi-active controller's step (valve command and area, demanded and achieved
@@ -1048,6 +1054,8 @@ impl VehicleWorld {
         co.tire = tf;
         co.road_height_m = h;
         co.wheel_center_m = center.to_array();
+        co.contact_point_m = contact.to_array();
+        co.tire_force_w_n = force.to_array();
     }
 
     /// Stage 6: URDF `<dynamics>` damping and friction of the other moving joints.
