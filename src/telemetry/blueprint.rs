@@ -137,6 +137,16 @@ impl View {
         format!("view/{}", self.id)
     }
 
+    /// The view's title.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The view's entity queries.
+    pub fn queries(&self) -> &[String] {
+        &self.contents
+    }
+
     /// The view's blueprint entity path (for tests and tools).
     pub fn blueprint_path(&self) -> String {
         self.path()

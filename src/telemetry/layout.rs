@@ -41,6 +41,10 @@ pub struct LayoutSpec {
     /// The driven paths' extent (x min, x max, y min, y max), m, once the runs are over:
     /// the top-down view is framed on it.
     pub path_bounds_m: Option<[f64; 4]>,
+    /// A handling manoeuvre on a flat road (a steering program or a path to follow, no
+    /// road input): the overview leads with yaw rate and lateral acceleration instead of
+    /// the seat's vertical acceleration, which is ~0 there.
+    pub flat_handling: bool,
     /// What each run records (hydraulic damper, semi-active), in run order.
     pub kinds: Vec<super::RunKind>,
     /// Value ranges of the series over the runs (empty before the runs: the viewer then
@@ -226,6 +230,58 @@ fn piston(spec: &LayoutSpec, k: usize) -> View {
     v
 }
 
+/// The overview tab's plots (two columns), of corner `first`: a ride or obstacle run's
+/// seat vertical acceleration, roll, piston position and tyre load; a handling manoeuvre on
+/// a flat road ([`LayoutSpec::flat_handling`]: the seat's vertical acceleration is ~0
+/// there) leads with the steering-wheel angle, yaw rate, lateral acceleration and
+/// sideslip, then the piston and the roll that drives it. A thermal run (≥
+/// [`THERMAL_RUN_S`]) shows its oil temperature in place of the roll.
+fn overview(spec: &LayoutSpec, first: usize) -> Vec<View> {
+    let c = &spec.corners[first];
+    let roll_or_oil = if spec.duration_s >= THERMAL_RUN_S {
+        plot(
+            spec,
+            format!("{c} oil temperature, whole run [°C]"),
+            "oil_temp_c",
+            first,
+        )
+    } else {
+        plot(spec, "roll angle [deg]".into(), "roll_deg", 0)
+    };
+    if spec.flat_handling {
+        vec![
+            plot(
+                spec,
+                "steering-wheel angle [deg]".into(),
+                "steering_wheel_deg",
+                0,
+            ),
+            plot(spec, "yaw rate [deg/s]".into(), "yaw_rate_deg_s", 0),
+            plot(
+                spec,
+                "lateral acceleration (body) [m/s²]".into(),
+                "ay_m_s2",
+                0,
+            ),
+            plot(spec, "sideslip angle [deg]".into(), "sideslip_deg", 0),
+            piston(spec, first),
+            roll_or_oil,
+        ]
+    } else {
+        vec![
+            plot(
+                spec,
+                "seat vertical acceleration [m/s²]".into(),
+                "seat_az_m_s2",
+                0,
+            ),
+            roll_or_oil,
+            piston(spec, first),
+            plot(spec, format!("{c} tyre load Fz [N]"), "fz_n", first),
+        ]
+    }
+}
+
 fn grid(views: Vec<View>, columns: u32) -> Container {
     Container::new(Kind::Grid, views.into_iter().map(Node::from).collect()).columns(columns)
 }
@@ -239,38 +295,7 @@ pub fn layout(spec: &LayoutSpec) -> Node {
     let rear = if spec.corners.len() >= 4 { 2 } else { 0 };
     let corner = |k: usize| spec.corners[k].clone();
     let mut tabs: Vec<Node> = Vec::new();
-    tabs.push(
-        grid(
-            vec![
-                plot(
-                    spec,
-                    "seat vertical acceleration [m/s²]".into(),
-                    "seat_az_m_s2",
-                    0,
-                ),
-                if spec.duration_s >= THERMAL_RUN_S {
-                    plot(
-                        spec,
-                        format!("{} oil temperature, whole run [°C]", corner(first)),
-                        "oil_temp_c",
-                        first,
-                    )
-                } else {
-                    plot(spec, "roll angle [deg]".into(), "roll_deg", 0)
-                },
-                piston(spec, first),
-                plot(
-                    spec,
-                    format!("{} tyre load Fz [N]", corner(first)),
-                    "fz_n",
-                    first,
-                ),
-            ],
-            2,
-        )
-        .named("overview")
-        .into(),
-    );
+    tabs.push(grid(overview(spec, first), 2).named("overview").into());
     if spec.corners.len() > 1 {
         for k in 0..spec.corners.len() {
             let c = corner(k);
@@ -474,6 +499,7 @@ mod tests {
             vehicle_half_m: [2.2, 0.9, 0.3],
             overview_corner: 0,
             path_bounds_m: None,
+            flat_handling: false,
             kinds: vec![
                 super::super::RunKind {
                     hydraulic: true,
@@ -512,6 +538,49 @@ mod tests {
         let mut sa = spec(&["fl", "fr", "rl", "rr"], &["semi_active_skyhook"]);
         sa.kinds[0].semi_active = true;
         assert_eq!(count(&layout(&sa), "TimeSeries"), 68 + 12);
+    }
+
+    /// Issue 24: a handling manoeuvre on a flat road has no ride to show (its seat's
+    /// vertical acceleration is ~0); its overview leads with the handling signals.
+    #[test]
+    fn a_flat_road_manoeuvres_overview_leads_with_handling() {
+        let mut s = spec(&["fl", "fr", "rl", "rr"], &["vsa", "passive_soft"]);
+        let shown = |s: &LayoutSpec| -> Vec<(String, String)> {
+            overview(s, 0)
+                .iter()
+                .map(|v| (v.name().to_string(), v.queries()[0].clone()))
+                .collect()
+        };
+        let ride = shown(&s);
+        assert!(
+            ride[0].0.starts_with("seat vertical acceleration"),
+            "{ride:?}"
+        );
+        s.flat_handling = true;
+        let handling = shown(&s);
+        let origin = |signal: &str| plots_query(group_of(signal).path);
+        for (title, signal) in [
+            ("steering-wheel angle", "steering_wheel_deg"),
+            ("yaw rate", "yaw_rate_deg_s"),
+            ("lateral acceleration", "ay_m_s2"),
+            ("sideslip angle", "sideslip_deg"),
+        ] {
+            assert!(
+                handling
+                    .iter()
+                    .any(|(t, o)| t.starts_with(title) && *o == origin(signal)),
+                "{title} missing: {handling:?}"
+            );
+        }
+        assert!(
+            handling.iter().all(|(t, _)| !t.contains("seat")),
+            "{handling:?}"
+        );
+        // The yaw rate and a_y views pick exactly those series.
+        let yaw = overview(&s, 0).remove(1);
+        assert_eq!(yaw.overrides.len(), 2, "one pick per run");
+        // The whole layout: overview 6 instead of 4.
+        assert_eq!(count(&layout(&s), "TimeSeries"), 68 + 2);
     }
 
     #[test]

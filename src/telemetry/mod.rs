@@ -2347,6 +2347,13 @@ impl LayoutSpec {
             kinds: setups.iter().map(|s| RunKind::of(&s.dampers)).collect(),
             overview_corner: 0,
             path_bounds_m: None,
+            flat_handling: setups.first().is_some_and(|s| {
+                s.road.is_flat()
+                    && !matches!(
+                        s.scenario.steering,
+                        crate::sim::SteeringSpec::Open(crate::driver::SteeringProgram::None)
+                    )
+            }),
             vehicle_half_m: setups
                 .first()
                 .and_then(|s| {
