@@ -95,6 +95,31 @@ fn run_metrics_are_grouped_and_a_recording_is_written() {
     );
 }
 
+/// Issue 24: one entity per quantity (so that a signal dragged into a new view brings only
+/// its kind) at no more bytes per run than the three grouped entities of before: the
+/// shipped speed-bump run was 4,812,819 bytes on the build before the split (8073ef0^),
+/// 5.72 MB after it. If this fails, a change made a run's recording larger: find what
+/// grew (every chunk and every blueprint component costs ~1 kB; see
+/// docs/metrics_and_telemetry.md, "Bytes") before raising the limit.
+#[test]
+fn a_single_run_records_no_more_bytes_than_before_the_entity_split() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("r.rrd");
+    ok(&[
+        "run",
+        "scenarios/speed_bump_30kph.toml",
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--rrd",
+        rrd.to_str().unwrap(),
+    ]);
+    let bytes = rrd.metadata().unwrap().len();
+    assert!(
+        (4_000_000..=4_812_819).contains(&bytes),
+        "the speed-bump run's recording is {bytes} bytes (at most 4,812,819)"
+    );
+}
+
 #[test]
 fn a_second_run_replaces_the_recording_and_leaves_nothing_behind() {
     // The old file is moved aside and deleted in the background (see telemetry::Recorder).
