@@ -142,6 +142,11 @@ impl View {
         &self.name
     }
 
+    /// The names of the view's properties (`TimeAxis`, `ScalarAxis`, …).
+    pub fn property_names(&self) -> impl Iterator<Item = &str> {
+        self.properties.iter().map(|(n, _)| *n)
+    }
+
     /// The view's entity queries.
     pub fn queries(&self) -> &[String] {
         &self.contents

@@ -158,15 +158,27 @@ fn plot_with(
     }
     // The legend: the viewer's own (shown, bottom right). Setting it costs a blueprint
     // entity per plot, ~2 kB of a recording each (130 kB of a single run's 4.8 MB).
-    // A long run's fast signals open on a trailing window; the slow ones show it whole.
-    if spec.duration_s > LONG_RUN_S && g.rate != super::Rate::Slow {
-        let ns = |s: f64| datatypes::TimeInt((s * 1e9) as i64);
+    // A long run's fast signals open on a trailing window; the slow ones show it whole
+    // (said explicitly: the viewer's own window is a minute around the time cursor).
+    let ns = |s: f64| datatypes::TimeInt((s * 1e9) as i64);
+    let window = if g.rate == super::Rate::Slow {
+        Some((
+            datatypes::TimeRangeBoundary::Infinite,
+            datatypes::TimeRangeBoundary::Infinite,
+        ))
+    } else if spec.duration_s > LONG_RUN_S {
+        Some((
+            datatypes::TimeRangeBoundary::CursorRelative(ns(-WINDOW_S)),
+            datatypes::TimeRangeBoundary::CursorRelative(ns(0.0)),
+        ))
+    } else {
+        None
+    };
+    if let Some((start, end)) = window {
         v = v.property(
             "TimeAxis",
-            &bp::TimeAxis::new().with_view_range(bpc::TimeRange(datatypes::TimeRange {
-                start: datatypes::TimeRangeBoundary::CursorRelative(ns(-WINDOW_S)),
-                end: datatypes::TimeRangeBoundary::CursorRelative(ns(0.0)),
-            })),
+            &bp::TimeAxis::new()
+                .with_view_range(bpc::TimeRange(datatypes::TimeRange { start, end })),
         );
     }
     for (i, run) in spec.runs.iter().enumerate() {
@@ -581,6 +593,22 @@ mod tests {
         assert_eq!(yaw.overrides.len(), 2, "one pick per run");
         // The whole layout: overview 6 instead of 4.
         assert_eq!(count(&layout(&s), "TimeSeries"), 68 + 2);
+    }
+
+    /// The viewer's own time window is a minute around the time cursor: a view of a slow
+    /// signal ("whole run") sets the whole timeline, a long run's fast views their trailing
+    /// window, a short run's none (it is inside the viewer's).
+    #[test]
+    fn whole_run_views_say_so_and_long_runs_trail() {
+        let mut s = spec(&["fl", "fr", "rl", "rr"], &["vsa"]);
+        let has_axis = |v: &View| v.property_names().any(|n| n == "TimeAxis");
+        s.duration_s = 7.0;
+        assert!(has_axis(&plot(&s, "t".into(), "oil_temp_c", 0)));
+        assert!(has_axis(&plot(&s, "t".into(), "speed_m_s", 0)));
+        assert!(!has_axis(&plot(&s, "t".into(), "force_n", 0)));
+        s.duration_s = 600.0;
+        assert!(has_axis(&plot(&s, "t".into(), "force_n", 0)));
+        assert!(has_axis(&plot(&s, "t".into(), "roll_deg", 0)));
     }
 
     #[test]

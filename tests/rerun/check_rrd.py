@@ -133,6 +133,16 @@ for child in tabs[0].get("contents", []):
 expected_tabs = ["overview", "damper internals", "tyres", "handling"] + (corners if len(corners) > 1 else [])
 for t in expected_tabs:
     assert t in tab_names, f"tab {t!r} missing ({tab_names})"
+# What a reviewer is told shows the whole run does: the viewer's own time window is a
+# minute around the time cursor, so those views set the whole timeline (both ends open).
+whole = {p for p, e in series_views if "whole run" in e["display_name"][0]}
+for c in containers.values():
+    if "whole run" in ((c.get("display_name") or [""])[0]):
+        whole |= {"/" + ch.lstrip("/") for ch in c.get("contents", [])}
+assert whole, "no whole-run view"
+for p in whole:
+    rng = (bp.get(f"{p}/TimeAxis", {}).get("view_range") or [None])[0]
+    assert rng and rng.get("start") is None and rng.get("end") is None, f"{bp[p]['display_name']}: time window {rng}"
 entities = {c.entity_path for c in chunks}
 assert "/" + tracked.lstrip("/") in entities, f"the tracked entity {tracked} is not in the recording"
 for p, e in by_class["TextDocument"]:
