@@ -1748,13 +1748,15 @@ impl Observer for RunTrace {
                         }
                         Some(Box::new(bx))
                     }
+                    // Wheels (and other cylinders) see-through: the tyre force arrows stand
+                    // inside them, from the contact point.
                     LinkGeometry::Cylinder { radius_m, length_m }
                     | LinkGeometry::Capsule { radius_m, length_m } => Some(Box::new(
                         rerun::Cylinders3D::from_lengths_and_radii(
                             [*length_m as f32],
                             [*radius_m as f32],
                         )
-                        .with_colors([c]),
+                        .with_colors([see_through(c)]),
                     )),
                     LinkGeometry::Sphere { radius_m } => Some(Box::new(
                         rerun::Ellipsoids3D::from_radii([*radius_m as f32]).with_colors([c]),
@@ -2090,8 +2092,8 @@ pub const TIRE_FORCE_COLOR: [u8; 3] = [255, 255, 255];
 /// magenta, apart from the force's white and from the road.
 pub const TIRE_PLANE_FORCE_COLOR: [u8; 3] = [255, 60, 255];
 
-/// Radius of the tyre force arrows' shafts, m (4 cm: as thick as the dampers' lines).
-pub const TIRE_ARROW_RADIUS_M: f32 = 0.04;
+/// Radius of the tyre force arrows' shafts, m (5 cm: thicker than the dampers' 3 cm lines).
+pub const TIRE_ARROW_RADIUS_M: f32 = 0.05;
 
 /// Height of the road-plane arrow above the contact point, m: a shaft's radius and a
 /// margin, so that the road mesh (linear between stations) does not bury it.
@@ -2161,6 +2163,15 @@ fn pose32(p: &rapier3d_f64::math::Pose) -> ([f32; 3], [f32; 4]) {
         [q.x as f32, q.y as f32, q.z as f32, q.w as f32],
     )
 }
+
+/// `c` at most [`WHEEL_ALPHA`] opaque.
+fn see_through(c: rerun::Color) -> rerun::Color {
+    let [r, g, b, a] = c.to_array();
+    rerun::Color::from_unmultiplied_rgba(r, g, b, a.min(WHEEL_ALPHA))
+}
+
+/// Opacity of the wheels (of 255): the tyre force arrows inside them show through.
+pub const WHEEL_ALPHA: u8 = 90;
 
 fn color(rgba: Option<[f64; 4]>) -> rerun::Color {
     let c = rgba.unwrap_or([0.6, 0.6, 0.6, 1.0]);
