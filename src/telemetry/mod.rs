@@ -8,10 +8,11 @@
 //! Entity paths (`<run>`: the damper name of the run; one layout for `run` and `compare`):
 //! `runs/<run>/vehicle/<body>` (pose of every rigid body, named after its URDF link;
 //! `.../vehicle/chassis` is the chassis), `runs/<run>/vehicle/<body>/<link>_visual_<i>` (the
-//! URDF visual geometry), `runs/<run>/vehicle/tire_forces` (one arrow per corner),
-//! `runs/<run>/road/surface` (a mesh of the road around the driven path),
-//! `plots/{damper, tire, chassis}/<run>` (one entity per signal group and run, a series per
-//! signal and corner; see [`Group`]), `plots/groove_span_mm/<run>`, `metrics/<run>`,
+//! URDF visual geometry), `runs/<run>/vehicle/<chassis>/dampers`,
+//! `runs/<run>/vehicle/tire_forces` (per corner the force and its road-plane part, see
+//! [`tire_arrows`]), `runs/<run>/road/surface` (a mesh of the road around the driven path),
+//! `plots/<group>/<quantity>/<run>` (one entity per quantity and run, a series per signal
+//! and corner; see [`Group`]), `plots/groove_span_mm/<run>`, `metrics/<run>`,
 //! `metrics/comparison`. Every plot entity carries, statically, the CSV column of each of
 //! its series (`vsasim.csv_columns`, `vsasim.csv_scale`), which `tests/rerun/check_rrd.py`
 //! uses to compare every series with `timeseries.csv`. The recording has a name and
