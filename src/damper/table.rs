@@ -6,7 +6,8 @@
 //! and interpolated bilinearly (trilinearly with a temperature axis); gas force, friction
 //! and the cavitation floor are added exactly. Beyond the
 //! table's speed range the last segment is extended linearly. The accuracy over the
-//! operating range is checked against the exact solve in `tests/damper_table.rs`.
+//! operating range is checked against the exact solve in `tests/damper_table.rs`. Each
+//! row of speeds is solved on first use (a run reads few of them).
 //!
 //! A semi-active damper (one with a controllable valve) adds the valve command as a table
 //! axis: [`COMMAND_POINTS`] nodes at `u_m = (m/(M−1))²` (dense near the shut valve, where
@@ -77,10 +78,12 @@ pub struct TabulatedVsa {
     np: usize,
     /// Command nodes (1 without a controllable valve).
     nc: usize,
-    /// Per temperature node, `[stroke][command][phi][speed]` flattened (stroke 0 = rebound, 1 =
-    /// compression): the hydraulic force magnitude and the cavitation drop. Built on first
-    /// use, so that a run only pays for the temperatures its oil reaches.
-    nodes: Vec<OnceLock<Box<[[f64; 2]]>>>,
+    /// Rows `[temperature][stroke][command][phi]` (stroke 0 = rebound, 1 = compression),
+    /// each the hydraulic force magnitude and the cavitation drop over the speeds. A row is
+    /// built on first use, so that a run pays only for the open fractions, commands and
+    /// temperatures it reaches (a comfort run on the position-sensitive VSA reads a few of
+    /// its 2 × 81 rows per temperature).
+    rows: Vec<OnceLock<Box<[[f64; 2]]>>>,
     /// Gauge gas pressure over the travel, [`GAS_POINTS`] nodes, linear: the polytropic
     /// power law costs more than the rest of a lookup.
     gas_pa: Vec<f64>,
@@ -156,13 +159,8 @@ impl TabulatedVsa {
             t_fine_c,
             k_fine,
             nt,
-            nodes: (0..nt).map(|_| OnceLock::new()).collect(),
+            rows: (0..nt * 2 * nc * np).map(|_| OnceLock::new()).collect(),
         };
-        // The start temperature's neighbours are built now, not in the first step.
-        let own_k = t.coordinate(own).floor() as usize;
-        for k in own_k..(own_k + 2).min(t.nt) {
-            t.node(k);
-        }
         t
     }
 
@@ -187,27 +185,24 @@ impl TabulatedVsa {
         .clamp(0.0, (self.nt - 1) as f64)
     }
 
-    /// The data of temperature node `k`, built on first use.
+    /// Row (`k` temperature, `stroke`, `m` command, `j` open fraction) over the speeds,
+    /// built on first use.
     #[inline]
-    fn node(&self, k: usize) -> &[[f64; 2]] {
-        self.nodes[k].get_or_init(|| {
-            let (n, np, nc) = (self.grid.speed_intervals, self.np, self.nc);
+    fn row(&self, k: usize, stroke: usize, m: usize, j: usize) -> &[[f64; 2]] {
+        let r = ((k * 2 + stroke) * self.nc + m) * self.np + j;
+        self.rows[r].get_or_init(|| {
             let oil = self.exact.oil_at(self.node_c(k));
             let p_gas = self.exact.params().gas.charge_pressure_pa;
-            let mut data = Vec::with_capacity(2 * nc * np * (n + 1));
-            for sign in [1.0, -1.0] {
-                for m in 0..nc {
-                    let u = self.command_node(m);
-                    for ip in 0..np {
-                        let phi = ip as f64 / (np - 1) as f64;
-                        for &s in &self.speeds {
-                            let sol = self.exact.solve_commanded(phi, u, p_gas, sign * s, &oil);
-                            data.push([sign * sol.hydraulic_force_n, sol.cavitation_drop_pa]);
-                        }
-                    }
-                }
-            }
-            data.into_boxed_slice()
+            let sign = if stroke == 0 { 1.0 } else { -1.0 };
+            let u = self.command_node(m);
+            let phi = j as f64 / (self.np - 1) as f64;
+            self.speeds
+                .iter()
+                .map(|&s| {
+                    let sol = self.exact.solve_commanded(phi, u, p_gas, sign * s, &oil);
+                    [sign * sol.hydraulic_force_n, sol.cavitation_drop_pa]
+                })
+                .collect()
         })
     }
 
@@ -275,13 +270,10 @@ impl TabulatedVsa {
         wts: (usize, f64, usize, f64, usize, usize, f64),
     ) -> [f64; 2] {
         let (i, t, j, w, stroke, k, wt) = wts;
-        let n = self.grid.speed_intervals;
-        let np = self.np;
         let plane = |kk: usize| {
-            let data = self.node(kk);
             let row = |jj: usize| {
-                let base = ((stroke * self.nc + m) * np + jj) * (n + 1) + i;
-                let (a, b) = (data[base], data[base + 1]);
+                let data = self.row(kk, stroke, m, jj);
+                let (a, b) = (data[i], data[i + 1]);
                 [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
             };
             // An open fraction on a node (the grooves shut or open beside the valve)

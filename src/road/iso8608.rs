@@ -465,6 +465,27 @@ impl Iso8608Surface {
         seg
     }
 
+    /// Build the segments over `x_lo_m … x_hi_m` on another thread (nothing if none can
+    /// be had: they are then built where they are first queried). The segment holding
+    /// `max(x_lo, min(0, x_hi))` comes first: a run's first query is at its start.
+    pub fn prefetch(&self, x_lo_m: f64, x_hi_m: f64) {
+        let seg = |x: f64| floor_i64(x / (self.hop as f64 * Self::DX_M));
+        let (lo, hi) = (seg(x_lo_m), seg(x_hi_m));
+        if hi < lo {
+            return;
+        }
+        let first = seg(0.0f64.clamp(x_lo_m, x_hi_m));
+        let me = self.clone();
+        let _ = std::thread::Builder::new()
+            .name("iso8608-prefetch".into())
+            .spawn(move || {
+                me.segment_now(me.reduce(first));
+                for s in (lo..=hi).filter(|&s| s != first) {
+                    me.segment_now(me.reduce(s));
+                }
+            });
+    }
+
     /// [`Self::segment`] without the look-ahead.
     fn segment_now(&self, s: i64) -> Arc<Segment> {
         let sh = &self.shared;

@@ -182,6 +182,28 @@ pub struct RoadModel {
 }
 
 impl RoadModel {
+    /// Start building, on another thread, the parts of a lazily synthesised surface that
+    /// lie between `x_lo_m` and `x_hi_m` (where a run begins), so that they are ready
+    /// when the vehicle first stands on them, the rest of the set-up running meanwhile.
+    /// The surface is the same whoever builds it.
+    pub fn prefetch(&self, x_lo_m: f64, x_hi_m: f64) {
+        fn walk(s: &Surface, lo: f64, hi: f64) {
+            match s {
+                Surface::Iso8608(iso) => iso.prefetch(lo, hi),
+                Surface::Sections(v) => {
+                    for (i, (start, sub)) in v.iter().enumerate() {
+                        let end = v.get(i + 1).map_or(f64::INFINITY, |n| n.0);
+                        if *start < hi && end > lo {
+                            walk(sub, lo.max(*start), hi.min(end));
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        walk(&self.surface, x_lo_m, x_hi_m);
+    }
+
     /// A flat road with friction 1.
     pub fn flat() -> Self {
         Self {

@@ -250,6 +250,10 @@ pub fn damper_label(spec: &DamperSpec) -> String {
 impl RunSetup {
     /// Load a scenario's vehicle, dampers (or `damper_override`) and road.
     pub fn load(scenario: Scenario, damper_override: Option<&str>) -> anyhow::Result<Self> {
+        // The road first: the part the car stands on is synthesised on another thread
+        // while the vehicle and its dampers are built.
+        let road = load_road(&scenario.road)?;
+        road.prefetch(-START_REACH_M, START_REACH_M);
         let mut vehicle = VehicleConfig::load(&scenario.vehicle)?;
         if let Some(case) = &scenario.load_case {
             vehicle = vehicle.with_load_case(case)?;
@@ -274,7 +278,6 @@ impl RunSetup {
             Some(s) => damper_label(s),
             None => damper_label(&vehicle.corners[0].damper),
         };
-        let road = load_road(&scenario.road)?;
         Ok(Self {
             scenario,
             vehicle,
@@ -284,6 +287,11 @@ impl RunSetup {
         })
     }
 }
+
+/// How far from the start (x = 0) a vehicle's wheels and tyre contact reach while it
+/// settles, m (a long sedan's axle 1.8 m, its tandem cams 0.3 m more), for the road's
+/// prefetch.
+const START_REACH_M: f64 = 4.0;
 
 /// A scenario's programs against what its vehicle can do, before anything is built: a
 /// steering program needs a free vehicle with a steered corner (a guided quarter car
@@ -466,19 +474,35 @@ pub struct Run {
     rim_speed_m_s: Vec<f64>,
 }
 
-/// Settle `world` at standstill on `road`, wheels unbraked: at least `min_s`, then on
-/// until every wheel's travel rate has stayed below 0.05 mm/s for 0.5 s (at most 30 s
-/// more: a soft, lightly damped corner is still 2 % off after three of its periods).
-/// Returns the last step's output.
+/// Dynamic relaxation rate of the settle, 1/s: about critical for a sedan's body heave
+/// on top of its dampers; a faster rate overdamps the body and slows the settle (1.5 s
+/// against 2.7 s undamped and 2.9 s at 20 1/s for the sedan on ISO class B, minimum
+/// time aside).
+pub const SETTLE_RELAXATION_RATE_1_S: f64 = 10.0;
+
+/// Settle `world` at standstill on `road`, wheels unbraked, tyres on floating pads, the
+/// chassis held from moving across the ground or yawing (the car stays where it was put,
+/// as on a rig) and every velocity relaxed (see [`VehicleWorld::set_settle_hold`]): at
+/// least `min_s`, then on until every wheel's travel rate has stayed below 0.05 mm/s for
+/// 0.5 s (at most 30 s more). Returns the last step's output; the hold and the pads are
+/// released.
+///
+/// Held, the car finds its free equilibrium at its start; unheld on an uneven road, its
+/// free-rolling wheels let it roll to the bottom of the local dip and oscillate there
+/// (the sedan on ISO class B took 16 s to settle, 0.1 m/s fore-aft at 3 s).
 pub(crate) fn settle_until_still(
     world: &mut VehicleWorld,
     road: &dyn Road,
     min_s: f64,
 ) -> Result<crate::vehicle::StepOutput, VehicleError> {
     let dt = world.world.integration_parameters.dt;
-    // A braked wheel's patch cannot move along the road: with anti-dive/anti-squat
-    // geometry the tyre would hold the suspension off its free equilibrium.
-    let hold = vec![CornerInputs::default(); world.corner_ids().len()];
+    // A braked wheel's patch cannot move along the road, and gripping tyres resist the
+    // track change: with anti-dive/anti-squat geometry or a roll centre above the ground
+    // the tyres would hold the suspension off its free equilibrium (a K&C rig's floating
+    // pads exist for this).
+    let inputs = vec![CornerInputs::default(); world.corner_ids().len()];
+    world.set_floating_pads(true);
+    world.set_settle_hold(true, SETTLE_RELAXATION_RATE_1_S);
     let min_steps = (min_s / dt).round() as usize;
     let max_steps = min_steps.max(1) + (30.0 / dt).round() as usize;
     let mut quiet = 0usize;
@@ -489,8 +513,16 @@ pub(crate) fn settle_until_still(
                 road,
                 travel_m: 0.0,
             },
-            &hold,
-        )?;
+            &inputs,
+        );
+        let o = match o {
+            Ok(o) => o,
+            Err(e) => {
+                world.set_settle_hold(false, 0.0);
+                world.set_floating_pads(false);
+                return Err(e);
+            }
+        };
         let still = o
             .corners
             .iter()
@@ -501,6 +533,8 @@ pub(crate) fn settle_until_still(
             break;
         }
     }
+    world.set_settle_hold(false, 0.0);
+    world.set_floating_pads(false);
     Ok(last.expect("at least one settling step"))
 }
 
@@ -542,17 +576,10 @@ impl Run {
         guard::check_step_stability(v, &setup.dampers, s.dt_s)?;
         let pose = start_pose(v, &setup.road, 0.0);
         let mut world = VehicleWorld::new(v.clone(), setup.dampers.clone(), pose, s.dt_s);
-        // Wheels free to roll while the car settles: a braked wheel's contact patch cannot
-        // move along the road, and with anti-dive/anti-squat geometry (the contact point moves
-        // fore-aft with travel) the tyre's longitudinal stiffness would hold the suspension
-        // away from its free equilibrium (a K&C rig's floating plates exist for this).
-        // On a flat road the car settles on floating pads (no in-plane tyre force), so it
-        // sets off at its free ride height; on an uneven road gripping tyres keep it from
-        // sliding down the local slopes. A car that sets off still bouncing would turn the
+        // The car settles where it was put, at its free ride height (see
+        // `settle_until_still`): one that set off still bouncing would turn the
         // anti-geometry's fore-aft patch motion into a tyre-force pulse.
-        world.set_floating_pads(setup.road.is_flat());
         settle_until_still(&mut world, &setup.road, s.settle_s)?;
-        world.set_floating_pads(false);
         world.set_damper_heat(s.damper_heat);
         world.set_contact_mode(s.tire_contact);
         if s.ideal_sensors {

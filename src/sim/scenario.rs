@@ -63,7 +63,7 @@ fn default_dt() -> f64 {
     0.001
 }
 fn default_settle() -> f64 {
-    2.0
+    1.0
 }
 /// Default start of the metrics window, s: the start-up transient is over by then.
 const DEFAULT_METRICS_START_S: f64 = 0.5;
@@ -190,7 +190,8 @@ pub struct Scenario {
     pub duration_s: f64,
     /// Time step, s.
     pub dt_s: f64,
-    /// Settling time at standstill before the run, s.
+    /// Least settling time at standstill before the run, s (default 1): the settle goes
+    /// on until the car is still (`settle_until_still`).
     pub settle_s: f64,
     /// Metrics start this long after the run sets off (the start-up transient of the
     /// speed controller and the tyres is excluded), s (default 0.5, or a quarter of a run

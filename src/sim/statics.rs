@@ -165,11 +165,8 @@ pub fn settle_statics(
         start_pose(cfg, &road, 0.0),
         dt,
     );
-    // The free equilibrium, as a K&C rig finds it: wheels unbraked and the tyres on
-    // floating pads. A braked wheel's patch cannot move along the road, and gripping
-    // tyres resist the track change; with anti-geometry and a roll centre above the
-    // ground both held the suspension away from its free ride height.
-    w.set_floating_pads(true);
+    // The free equilibrium, as a K&C rig finds it (`settle_until_still`: floating pads,
+    // the chassis held in place, wheels unbraked).
     let out = super::settle_until_still(&mut w, &road, settle_s)?;
     let (xf, xr) = axle_positions(cfg);
     // Whole-vehicle CoM from the bodies.

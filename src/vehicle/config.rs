@@ -652,6 +652,8 @@ impl VehicleConfig {
             }
         };
         let mut corners = Vec::new();
+        // (corner index, travel table reach, key) of the corners with a linkage.
+        let mut pending: Vec<(usize, f64, String)> = Vec::new();
         for (id, c) in &raw.corners {
             let cid = CornerId::parse(id).ok_or_else(|| {
                 bad(
@@ -762,19 +764,8 @@ impl VehicleConfig {
                 wheel_joint: c.wheel_joint.clone(),
                 motion_ratio: mr,
                 spring_motion_ratio: spring_mr,
-                travel_table: match &linkage {
-                    Some(l) => Some(
-                        travel_table(
-                            l,
-                            (c.bump_stop_clearance_m + c.bump_stop_travel_m)
-                                .max(c.rebound_stop_clearance_m + c.rebound_stop_travel_m)
-                                + 0.03,
-                            tire.unloaded_radius_m,
-                        )
-                        .map_err(|e| bad(&k("kinematics"), "travel".into(), &e))?,
-                    ),
-                    None => None,
-                },
+                // Built below, the corners' tables in parallel.
+                travel_table: None,
                 linkage,
                 spring_rate_n_m: pos(&k("spring_rate_n_m"), c.spring_rate_n_m)?,
                 spring_preload_n: nonneg(&k("spring_preload_n"), c.spring_preload_n)?,
@@ -793,6 +784,35 @@ impl VehicleConfig {
                 tire,
                 tire_path,
             });
+            if corners.last().is_some_and(|c| c.linkage.is_some()) {
+                pending.push((
+                    corners.len() - 1,
+                    (c.bump_stop_clearance_m + c.bump_stop_travel_m)
+                        .max(c.rebound_stop_clearance_m + c.rebound_stop_travel_m)
+                        + 0.03,
+                    k("kinematics"),
+                ));
+            }
+        }
+        // Each corner's travel table (Newton solves of its linkage, the bulk of loading a
+        // vehicle) on a thread of its own.
+        let built: Vec<_> = std::thread::scope(|scope| {
+            let jobs: Vec<_> = pending
+                .iter()
+                .map(|(i, reach, _)| {
+                    let c = &corners[*i];
+                    scope.spawn(move || match &c.linkage {
+                        Some(l) => travel_table(l, *reach, c.tire.unloaded_radius_m),
+                        None => Err("no linkage".into()),
+                    })
+                })
+                .collect();
+            jobs.into_iter()
+                .map(|j| j.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                .collect()
+        });
+        for ((i, _, key), t) in pending.iter().zip(built) {
+            corners[*i].travel_table = Some(t.map_err(|e| bad(key, "travel".into(), &e))?);
         }
         corners.sort_by_key(|c| c.id);
         let mut driven = Vec::new();

@@ -631,6 +631,23 @@ impl VehicleWorld {
         })
     }
 
+    /// Hold the vehicle for its settle (or let it go): the chassis kept from translating
+    /// across the ground and from yawing (world x, y and z-rotation locked, as a car tied
+    /// to a rig's posts while its pads float), and every body's absolute velocity damped
+    /// at `relaxation_rate_1_s` (dynamic relaxation). Rapier applies the damping implicitly
+    /// (`v /= 1 + d·dt`), so it adds no step limit, and it vanishes at rest: the state the
+    /// settle ends in is the undamped model's equilibrium at the place it started.
+    pub fn set_settle_hold(&mut self, on: bool, relaxation_rate_1_s: f64) {
+        let rate = if on { relaxation_rate_1_s } else { 0.0 };
+        for (_, b) in self.world.bodies.iter_mut() {
+            b.set_linear_damping(rate);
+            b.set_angular_damping(rate);
+        }
+        let chassis = &mut self.world.bodies[self.chassis];
+        chassis.set_enabled_translations(!on, !on, true, true);
+        chassis.set_enabled_rotations(true, true, !on, true);
+    }
+
     /// Stage 1: the road-wheel angle of each steered corner.
     fn set_steering(&mut self, inputs: &[CornerInputs]) {
         for (ci, c) in self.corners.iter_mut().enumerate() {
