@@ -292,13 +292,20 @@ impl Path {
 
     /// Closest point: (index of segment start, lateral deviation to the left of the path, m).
     pub fn nearest(&self, x: f64, y: f64, hint: usize) -> (usize, f64) {
-        let lo = hint.saturating_sub(40);
+        // From 2 m of arc behind the hint (a car moves centimetres per step) or 40
+        // segments, whichever is nearer.
+        let hint = hint.min(self.points.len() - 1);
+        let back = self.s_m[hint] - 2.0;
+        let lo = (hint.saturating_sub(40)..hint)
+            .find(|&i| self.s_m[i] >= back)
+            .unwrap_or(hint);
         let hi = (hint + 400).min(self.points.len() - 1);
         let mut best = (lo, f64::INFINITY, 0.0);
         for i in lo..hi {
-            // Past 25 m of arc beyond the closest so far the path does not come back (a car
-            // moves centimetres per step): stop there instead of at 400 segments.
-            if self.s_m[i] > self.s_m[best.0] + 25.0 && best.1.is_finite() {
+            // Past 10 m of arc beyond the closest so far the path does not come back for a
+            // car near it (the tightest shipped path, a 15 m radius, returns after 47 m):
+            // stop there instead of at 400 segments.
+            if self.s_m[i] > self.s_m[best.0] + 10.0 && best.1.is_finite() {
                 break;
             }
             let (a, b) = (self.points[i], self.points[i + 1]);
