@@ -15,7 +15,7 @@ pub enum InputError {
         cause: std::io::Error,
     },
     /// Not valid TOML/CSV/XML, or unknown, missing or mistyped keys.
-    #[error("{path}: {message}")]
+    #[error("{path}: {}", bounded_lines(.message))]
     Parse {
         /// File.
         path: PathBuf,
@@ -23,7 +23,7 @@ pub enum InputError {
         message: String,
     },
     /// A key's value is out of its physical range.
-    #[error("{path}: key `{key}` = {value}: {reason}")]
+    #[error("{path}: key `{}` = {}: {}", shown(.key), shown(.value), bounded_lines(.reason))]
     Invalid {
         /// File.
         path: PathBuf,
@@ -36,7 +36,7 @@ pub enum InputError {
     },
     /// A command-line flag whose value names nothing the input has (a `--set` key the
     /// scenario does not take, a load case the vehicle does not define).
-    #[error("{flag}: {message}")]
+    #[error("{}: {}", shown(.flag), bounded_lines(.message))]
     Flag {
         /// The flag as given (`--set duration=5`).
         flag: String,
@@ -45,7 +45,7 @@ pub enum InputError {
     },
     /// An element of a structured file (e.g. a URDF joint's axis) with a bad value or a
     /// dangling name.
-    #[error("{path}: {element} = {value}: {reason}")]
+    #[error("{path}: {} = {}: {}", bounded_lines(.element), shown(.value), bounded_lines(.reason))]
     BadElement {
         /// File.
         path: PathBuf,
@@ -60,16 +60,31 @@ pub enum InputError {
 
 /// Read a whole text file (at most [`MAX_INPUT_FILE_BYTES`], see [`read_bytes`]), naming
 /// it if that fails.
+///
+/// A file that is clearly not text is refused without showing any of it (it may be an
+/// unrelated file given by mistake): bytes that are not UTF-8, or a NUL byte.
 pub fn read_text(path: &std::path::Path) -> Result<String, InputError> {
     let bytes = read_bytes(path)?;
-    String::from_utf8(bytes).map_err(|e| InputError::Parse {
+    let not_text = |what: String| InputError::Parse {
         path: path.to_path_buf(),
         message: format!(
-            "not UTF-8 text (invalid byte at offset {})",
-            e.utf8_error().valid_up_to()
+            "not a text file ({what}): a binary file, or text in another encoding (save it as UTF-8)?"
         ),
+    };
+    if let Some(i) = bytes.iter().position(|&b| b == 0) {
+        return Err(not_text(format!("a NUL byte at offset {i}")));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        not_text(format!(
+            "not UTF-8: invalid byte at offset {}",
+            e.utf8_error().valid_up_to()
+        ))
     })
 }
+
+/// The UTF-8 byte-order mark (U+FEFF encoded: EF BB BF), which some editors write at the
+/// start of a text file.
+pub const UTF8_BOM: &[u8] = b"\xEF\xBB\xBF";
 
 /// Read a whole input file of at most [`MAX_INPUT_FILE_BYTES`]: the one reader every
 /// loader goes through (see [`read_bytes_limited`]).
@@ -83,6 +98,10 @@ pub fn read_bytes(path: &std::path::Path) -> Result<Vec<u8>, InputError> {
 /// opened without blocking so that a FIFO put in its place cannot hang the open. The read
 /// itself stops after `limit + 1` bytes, so a file whose size is not what its metadata
 /// says (a growing file, `/proc`) cannot take more memory than that either.
+///
+/// A UTF-8 byte-order mark at the start ([`UTF8_BOM`], invisible in an editor) is dropped:
+/// every input vsasim reads is text or starts with a text header (TOML, CSV, road points,
+/// URDF, `.tir`, OpenCRG), where it means nothing, so every reader accepts it alike.
 pub fn read_bytes_limited(path: &std::path::Path, limit: u64) -> Result<Vec<u8>, InputError> {
     use std::io::Read;
     let f = open_regular(path, limit)?;
@@ -96,6 +115,9 @@ pub fn read_bytes_limited(path: &std::path::Path, limit: u64) -> Result<Vec<u8>,
     if bytes.len() as u64 > limit {
         return Err(too_large(path, format!("more than {limit} bytes"), limit));
     }
+    if bytes.starts_with(UTF8_BOM) {
+        bytes.drain(..UTF8_BOM.len());
+    }
     Ok(bytes)
 }
 
@@ -103,9 +125,25 @@ pub fn read_bytes_limited(path: &std::path::Path, limit: u64) -> Result<Vec<u8>,
 /// [`read_bytes_limited`], and a reader that fails (an I/O error naming the limit) once
 /// more than `limit` bytes are read, or a line is longer than [`MAX_INPUT_LINE_BYTES`]
 /// (so that a row reader's buffer stays bounded too).
+/// A leading UTF-8 byte-order mark is skipped, as [`read_bytes_limited`] drops it.
 pub fn open_stream(path: &std::path::Path, limit: u64) -> Result<BoundedReader, InputError> {
+    use std::io::{Read, Seek};
+    let mut inner = open_regular(path, limit)?;
+    let io = |cause| InputError::Io {
+        path: path.to_path_buf(),
+        cause,
+    };
+    let mut head = Vec::with_capacity(UTF8_BOM.len());
+    (&mut inner)
+        .take(UTF8_BOM.len() as u64)
+        .read_to_end(&mut head)
+        .map_err(io)?;
+    let skip = if head == UTF8_BOM { head.len() } else { 0 };
+    inner
+        .seek(std::io::SeekFrom::Start(skip as u64))
+        .map_err(io)?;
     Ok(BoundedReader {
-        inner: open_regular(path, limit)?,
+        inner,
         left: limit,
         line: 0,
         path: path.to_path_buf(),
@@ -200,12 +238,23 @@ fn open_regular(path: &std::path::Path, limit: u64) -> Result<std::fs::File, Inp
         } else {
             special_file_kind(&t)
         };
+        #[cfg(unix)]
+        let pipe = std::os::unix::fs::FileTypeExt::is_fifo(&t);
+        #[cfg(not(unix))]
+        let pipe = false;
         InputError::BadElement {
             path: path.to_path_buf(),
             element: "file".into(),
             value: what.into(),
-            reason: "an input must be a regular file (its size is checked before it is read)"
-                .into(),
+            reason: if pipe {
+                "an input must be a regular file: a pipe (a FIFO, or the shell's `<(…)`, \
+                 which gives /dev/fd/N) has no size to check before it is read and can be \
+                 read only once, and some inputs are read twice; write it to a file first \
+                 (`command > file`) and give that"
+                    .into()
+            } else {
+                "an input must be a regular file (its size is checked before it is read)".into()
+            },
         }
     };
     let io = |cause| InputError::Io {
@@ -314,7 +363,7 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(
 ) -> Result<T, InputError> {
     let table: toml::Table = toml::from_str(text).map_err(|e| InputError::Parse {
         path: path.to_path_buf(),
-        message: e.to_string().trim_end().into(),
+        message: toml_message(text, &e),
     })?;
     deserialize_table(path, table)
 }
@@ -362,6 +411,224 @@ fn reject_non_finite(path: &std::path::Path, key: &str, v: &toml::Value) -> Resu
         }
         _ => Ok(()),
     }
+}
+
+/// Most characters of one line of an error message (a value, a key, an excerpt of the
+/// input): a longer line is cut in the middle, so that a file given by mistake (a
+/// single-line 400 kB file, a binary) is never echoed whole.
+pub const MAX_ERROR_LINE_CHARS: usize = 240;
+
+/// Most characters of the input line an error shows around the place it points at.
+pub const MAX_EXCERPT_CHARS: usize = 120;
+
+/// Is `c` a character that a reader of an error cannot see, or cannot tell from another:
+/// a control character other than tab and line ends, a format character (the byte-order
+/// mark U+FEFF, zero-width spaces and joiners, bidirectional marks, the soft hyphen) or a
+/// space other than U+0020 (no-break, thin, ideographic, line and paragraph separators).
+pub fn is_invisible(c: char) -> bool {
+    matches!(c,
+        '\u{0}'..='\u{8}' | '\u{b}' | '\u{c}' | '\u{e}'..='\u{1f}' | '\u{7f}'..='\u{a0}'
+        | '\u{ad}' | '\u{34f}' | '\u{61c}' | '\u{1680}' | '\u{180e}'
+        | '\u{2000}'..='\u{200f}' | '\u{2028}'..='\u{202f}' | '\u{205f}'..='\u{206f}'
+        | '\u{3000}' | '\u{3164}' | '\u{fe00}'..='\u{fe0f}' | '\u{feff}' | '\u{fff9}'..='\u{fffb}')
+}
+
+/// The common name of an invisible character, for an error.
+fn invisible_name(c: char) -> &'static str {
+    match c {
+        '\u{feff}' => {
+            " (zero-width no-break space: a UTF-8 byte-order mark, EF BB BF, out of place)"
+        }
+        '\u{200b}' => " (zero-width space)",
+        '\u{200c}' => " (zero-width non-joiner)",
+        '\u{200d}' => " (zero-width joiner)",
+        '\u{2060}' => " (word joiner)",
+        '\u{a0}' => " (no-break space)",
+        '\u{202f}' => " (narrow no-break space)",
+        '\u{2009}' => " (thin space)",
+        '\u{ad}' => " (soft hyphen)",
+        '\u{200e}' => " (left-to-right mark)",
+        '\u{200f}' => " (right-to-left mark)",
+        '\r' => " (carriage return)",
+        '\u{0}' => " (NUL)",
+        _ => "",
+    }
+}
+
+/// The first invisible character of `s` ([`is_invisible`]), named with its code point and
+/// column (1-based, in characters): `invisible character U+FEFF (…) at column 1`.
+pub fn invisible_note(s: &str) -> Option<String> {
+    s.chars()
+        .enumerate()
+        .find(|(_, c)| is_invisible(*c))
+        .map(|(i, c)| {
+            format!(
+                "invisible character U+{:04X}{} at column {}",
+                c as u32,
+                invisible_name(c),
+                i + 1
+            )
+        })
+}
+
+/// `why` the text `s` is not a number, naming an invisible character in it ([`is_invisible`]:
+/// a byte-order mark, a no-break space copied along with the digits), which the error
+/// could not show otherwise.
+pub fn not_a_number(s: &str, why: &str) -> String {
+    match invisible_note(s) {
+        Some(n) => format!("{why}: it holds an {n}"),
+        None => why.to_string(),
+    }
+}
+
+/// What a CSV table's error says of its header when a column is missing: the header as
+/// it is (shown, see [`shown`]), and an invisible character in it, named.
+pub fn header_note<'a>(columns: impl IntoIterator<Item = &'a str>) -> String {
+    let h = columns.into_iter().collect::<Vec<_>>().join(",");
+    format!(
+        "; the header is `{}`{}",
+        shown(&h),
+        invisible_note(&h)
+            .map(|n| format!(", with an {n}"))
+            .unwrap_or_default()
+    )
+}
+
+/// `s` as an error shows a value or key taken from the input: every invisible character
+/// ([`is_invisible`], and tabs and line ends) written as `<U+FEFF>`, and at most
+/// [`MAX_ERROR_LINE_CHARS`] characters (cut in the middle).
+pub fn shown(s: &str) -> String {
+    let visible: String = s
+        .chars()
+        .map(|c| {
+            if is_invisible(c) || c.is_control() {
+                format!("<U+{:04X}>", c as u32)
+            } else {
+                c.to_string()
+            }
+        })
+        .collect();
+    cut_middle(&visible, MAX_ERROR_LINE_CHARS)
+}
+
+/// Most characters of one line of a message or reason (vsasim's own words, which may
+/// quote the input).
+pub const MAX_MESSAGE_LINE_CHARS: usize = 2000;
+
+/// A message made of lines (a parser's, with an excerpt of the input, or a reason that
+/// quotes it): the line breaks kept, invisible characters written as `<U+…>`, every
+/// quoted part (`"…"` or `` `…` ``) cut to [`MAX_EXCERPT_CHARS`] and each line to
+/// [`MAX_MESSAGE_LINE_CHARS`] (both in the middle).
+pub fn bounded_lines(s: &str) -> String {
+    s.split('\n')
+        .map(|line| {
+            let mut out = String::new();
+            let mut rest = line;
+            // Quoted parts: from a quote to the next of the same kind.
+            while let Some(i) = rest.find(['"', '`']) {
+                let q = rest.as_bytes()[i] as char;
+                let Some(j) = rest[i + 1..].find(q) else {
+                    break;
+                };
+                out += &rest[..=i];
+                out += &cut_middle(&rest[i + 1..i + 1 + j], MAX_EXCERPT_CHARS);
+                out.push(q);
+                rest = &rest[i + 2 + j..];
+            }
+            out += rest;
+            let visible: String = out
+                .chars()
+                .map(|c| {
+                    if c != '\t' && (is_invisible(c) || c.is_control()) {
+                        format!("<U+{:04X}>", c as u32)
+                    } else {
+                        c.to_string()
+                    }
+                })
+                .collect();
+            cut_middle(&visible, MAX_MESSAGE_LINE_CHARS)
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// `s` cut to at most about `max` characters by dropping its middle.
+fn cut_middle(s: &str, max: usize) -> String {
+    let n = s.chars().count();
+    if n <= max {
+        return s.to_string();
+    }
+    let keep = max.saturating_sub(30) / 2;
+    let head: String = s.chars().take(keep).collect();
+    let tail: String = s.chars().skip(n - keep).collect();
+    format!("{head} … ({} characters left out) … {tail}", n - 2 * keep)
+}
+
+/// A TOML parser's error as vsasim shows it: the line, the column and the parser's
+/// message, with at most [`MAX_EXCERPT_CHARS`] of the line around the column (invisible
+/// characters written as `<U+…>` and named), never the whole line. When nothing before
+/// the error was TOML (the first statement of the file fails), the line is not shown at
+/// all: the file is most likely not the one meant (`/etc/passwd` given as a scenario),
+/// and its contents do not belong in an error.
+pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let message = e.message().trim_end();
+    let Some(span) = e.span() else {
+        return message.to_string();
+    };
+    let at = span.start.min(text.len());
+    let at = (0..=at)
+        .rev()
+        .find(|&i| text.is_char_boundary(i))
+        .unwrap_or(0);
+    let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let line_end = text[at..].find('\n').map_or(text.len(), |i| at + i);
+    let line_no = text[..line_start].matches('\n').count() + 1;
+    let line = text[line_start..line_end].trim_end_matches('\r');
+    let column = text[line_start..at].chars().count() + 1;
+    let first_statement = text[..line_start].lines().all(|l| {
+        let t = l.trim();
+        t.is_empty() || t.starts_with('#')
+    });
+    let invisible = invisible_note(line)
+        .map(|n| format!(" (the line holds an {n})"))
+        .unwrap_or_default();
+    if first_statement && !line.trim_start().starts_with(['[', '#']) && !line.contains('=') {
+        return format!(
+            "TOML parse error at line {line_no}, column {column}: {message}{invisible} (the file does not begin as TOML: is it the file meant?)"
+        );
+    }
+    // The excerpt: up to MAX_EXCERPT_CHARS characters of the line around the column.
+    let chars: Vec<char> = line.chars().collect();
+    let col0 = (column - 1).min(chars.len());
+    let from = col0.saturating_sub(MAX_EXCERPT_CHARS / 2);
+    let to = (from + MAX_EXCERPT_CHARS).min(chars.len());
+    let from = to.saturating_sub(MAX_EXCERPT_CHARS).min(from);
+    let mut excerpt = String::new();
+    let mut caret = 0;
+    if from > 0 {
+        excerpt.push('…');
+    }
+    for (i, &c) in chars[from..to].iter().enumerate() {
+        if from + i == col0 {
+            caret = excerpt.chars().count();
+        }
+        if is_invisible(c) || c.is_control() {
+            excerpt += &format!("<U+{:04X}>", c as u32);
+        } else {
+            excerpt.push(c);
+        }
+    }
+    if col0 >= to {
+        caret = excerpt.chars().count();
+    }
+    if to < chars.len() {
+        excerpt.push('…');
+    }
+    let gutter = " ".repeat(line_no.to_string().len());
+    format!(
+        "TOML parse error at line {line_no}, column {column}{invisible}\n{gutter} |\n{line_no} | {excerpt}\n{gutter} | {}^\n{message}",
+        " ".repeat(caret)
+    )
 }
 
 /// Check that `value` of `key` lies in `[lo, hi]` (NaN fails), with `why` the physical
@@ -476,5 +743,112 @@ mod did_you_mean_tests {
         assert_eq!(did_you_mean("pasive_soft", &dampers), Some("passive_soft"));
         assert_eq!(did_you_mean("PASSIVE_HARD", &dampers), Some("passive_hard"));
         assert_eq!(did_you_mean("vsa", &dampers), None);
+    }
+}
+
+#[cfg(test)]
+mod text_tests {
+    use super::*;
+
+    /// A byte-order mark at the start is dropped by every reader (whole and streamed); a
+    /// NUL byte or bytes that are not UTF-8 are refused without showing the file.
+    #[test]
+    fn a_bom_is_dropped_and_binary_files_are_named_not_shown() {
+        use std::io::Read;
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("a.csv");
+        std::fs::write(&p, b"\xEF\xBB\xBFx_m,y_m\n1,2\n").unwrap();
+        assert_eq!(read_text(&p).unwrap(), "x_m,y_m\n1,2\n");
+        assert_eq!(read_bytes(&p).unwrap(), b"x_m,y_m\n1,2\n");
+        let mut s = String::new();
+        open_stream(&p, 1 << 20)
+            .unwrap()
+            .read_to_string(&mut s)
+            .unwrap();
+        assert_eq!(s, "x_m,y_m\n1,2\n");
+        // A file shorter than a BOM, and one that only starts like one, are read whole.
+        std::fs::write(&p, b"\xEF\xBB").unwrap();
+        let mut b = Vec::new();
+        open_stream(&p, 10).unwrap().read_to_end(&mut b).unwrap();
+        assert_eq!(b, b"\xEF\xBB");
+        std::fs::write(&p, b"secret = 1\n\0\x01\x02").unwrap();
+        let e = read_text(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("NUL byte at offset 11") && !e.contains("secret"),
+            "{e}"
+        );
+        std::fs::write(&p, b"secret = 1\n\xFF\xFE").unwrap();
+        let e = read_text(&p).unwrap_err().to_string();
+        assert!(e.contains("not UTF-8") && !e.contains("secret"), "{e}");
+    }
+
+    #[test]
+    fn invisible_characters_are_named_with_their_column() {
+        assert_eq!(invisible_note("12.5"), None);
+        assert_eq!(invisible_note("Straße ü"), None);
+        let n = invisible_note("\u{feff}1.5").unwrap();
+        assert!(n.contains("U+FEFF") && n.contains("column 1"), "{n}");
+        let n = invisible_note("1\u{a0}000").unwrap();
+        assert!(n.contains("U+00A0") && n.contains("no-break space") && n.contains("column 2"));
+        assert!(
+            invisible_note("a\u{200b}")
+                .unwrap()
+                .contains("zero-width space")
+        );
+        assert_eq!(shown("\u{feff}1"), "<U+FEFF>1");
+    }
+
+    /// No line of an error holds more than a bounded excerpt of the input, however long
+    /// the input's line or value.
+    #[test]
+    fn errors_show_bounded_excerpts() {
+        let long = "a".repeat(400_000);
+        let s = shown(&long);
+        assert!(
+            s.chars().count() <= MAX_ERROR_LINE_CHARS + 40,
+            "{}",
+            s.len()
+        );
+        assert!(s.contains("characters left out"));
+        let m = bounded_lines(&format!("invalid type: string \"{long}\", expected f64"));
+        assert!(
+            m.chars().count() < 200 && m.ends_with("expected f64"),
+            "{m}"
+        );
+        // A TOML syntax error on a 400 kB line: the excerpt around the column, the caret
+        // under it.
+        let text = format!("name = \"x\" {long}\n");
+        let e = toml::from_str::<toml::Table>(&text).unwrap_err();
+        let m = toml_message(&text, &e);
+        assert!(m.len() < 600, "{} bytes: {}", m.len(), &m[..600]);
+        let lines: Vec<&str> = m.lines().collect();
+        assert!(lines[0].contains("line 1, column 12"), "{m}");
+        let caret = lines[3].find('^').unwrap();
+        assert_eq!(
+            lines[2].chars().nth(caret),
+            Some('a'),
+            "the caret points at the column:\n{m}"
+        );
+        // Far along a line, the excerpt starts with an ellipsis and still points there.
+        let text = format!("name = \"{}\" x\n", "b".repeat(1000));
+        let e = toml::from_str::<toml::Table>(&text).unwrap_err();
+        let m = toml_message(&text, &e);
+        let lines: Vec<&str> = m.lines().collect();
+        assert!(lines[2].contains('…'), "{m}");
+        let caret = lines[3].find('^').unwrap();
+        assert_eq!(lines[2].chars().nth(caret), Some('x'), "{m}");
+        // A file that does not begin as TOML: where and why, but none of its text.
+        let text = "root:x:0:0:root:/root:/bin/bash\ndaemon:x:1:1::/:\n";
+        let e = toml::from_str::<toml::Table>(text).unwrap_err();
+        let m = toml_message(text, &e);
+        assert!(
+            m.contains("line 1") && m.contains("does not begin as TOML") && !m.contains("root"),
+            "{m}"
+        );
+        // An invisible character on the line is named.
+        let text = "a = 1\nb = \u{feff}2\n";
+        let e = toml::from_str::<toml::Table>(text).unwrap_err();
+        let m = toml_message(text, &e);
+        assert!(m.contains("U+FEFF") && m.contains("line 2"), "{m}");
     }
 }

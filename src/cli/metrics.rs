@@ -68,10 +68,14 @@ fn for_each_sample(
             .iter()
             .position(|h| h.trim() == name)
             .ok_or_else(|| {
+                let columns = headers.iter().collect::<Vec<_>>().join(", ");
                 anyhow::anyhow!(
-                    "{}: no column `{name}` (columns: {})",
+                    "{}: no column `{name}` (columns: {}){}",
                     a.input.display(),
-                    headers.iter().collect::<Vec<_>>().join(", ")
+                    crate::input::shown(&columns),
+                    crate::input::invisible_note(&columns)
+                        .map(|n| format!("; the header holds an {n}"))
+                        .unwrap_or_default()
                 )
             })
     };
@@ -89,9 +93,11 @@ fn for_each_sample(
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| {
                     anyhow::anyhow!(
-                        "{}: row {} column `{name}`: \"{s}\" is not a finite number",
+                        "{}: row {} column `{name}`: \"{}\" is {}",
                         a.input.display(),
-                        row + 2
+                        row + 2,
+                        crate::input::shown(s),
+                        crate::input::not_a_number(s, "not a finite number")
                     )
                 })
         };

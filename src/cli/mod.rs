@@ -66,7 +66,9 @@ enum Command {
 
 /// Parse the command line and run it.
 pub fn run() -> anyhow::Result<()> {
-    execute(Cli::parse())
+    let args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    check_visible_words(&args)?;
+    execute(Cli::parse_from(args))
 }
 
 /// Run a command line given as words (the first is the program name), as the binary would;
@@ -76,7 +78,34 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
+    let args: Vec<std::ffi::OsString> = args.into_iter().map(Into::into).collect();
+    check_visible_words(&args)?;
     execute(Cli::try_parse_from(args)?)
+}
+
+/// Refuse a command-line word holding an invisible character ([`crate::input::is_invisible`]:
+/// a byte-order mark, a zero-width or no-break space, a control character), naming it, its
+/// column and the flag it is the value of: copied from a document or a web page, it would
+/// make a number "invalid" or a file "missing" with nothing to see in the error. Decided
+/// once, here, for every flag and value of every command.
+fn check_visible_words(args: &[std::ffi::OsString]) -> anyhow::Result<()> {
+    for (i, a) in args.iter().enumerate().skip(1) {
+        let word = a.to_string_lossy();
+        let Some(note) = crate::input::invisible_note(&word) else {
+            continue;
+        };
+        let prev = args[i - 1].to_string_lossy();
+        let of = if !word.starts_with('-') && prev.starts_with('-') && i > 1 {
+            format!(" (the value of {})", crate::input::shown(&prev))
+        } else {
+            String::new()
+        };
+        anyhow::bail!(
+            "command-line word {i} `{}`{of}: {note}; retype it (copied from a document or a web page?)",
+            crate::input::shown(&word)
+        );
+    }
+    Ok(())
 }
 
 fn execute(cli: Cli) -> anyhow::Result<()> {

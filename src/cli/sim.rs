@@ -377,7 +377,13 @@ fn road_points(a: &RoadArgs, points: &std::path::Path) -> anyhow::Result<()> {
         cols.iter().position(|c| *c == name).ok_or_else(|| {
             bad(
                 1,
-                format!("no column `{name}` in the header `{header}` (expected x_m,y_m)"),
+                format!(
+                    "no column `{name}` in the header `{}` (expected x_m,y_m){}",
+                    crate::input::shown(header),
+                    crate::input::invisible_note(header)
+                        .map(|n| format!("; the header holds an {n}"))
+                        .unwrap_or_default()
+                ),
             )
         })
     };
@@ -401,7 +407,14 @@ fn road_points(a: &RoadArgs, points: &std::path::Path) -> anyhow::Result<()> {
                     i + 1,
                     format!("{name} = {v}: a position must be finite and within 10,000 km"),
                 )),
-                Err(_) => Err(bad(i + 1, format!("{name} = `{}`: not a number", f[k]))),
+                Err(_) => Err(bad(
+                    i + 1,
+                    format!(
+                        "{name} = `{}`: {}",
+                        crate::input::shown(f[k]),
+                        crate::input::not_a_number(f[k], "not a number")
+                    ),
+                )),
             }
         };
         let (x, y) = (num(ix, "x_m")?, num(iy, "y_m")?);

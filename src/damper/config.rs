@@ -1146,7 +1146,10 @@ fn load_fv_csv(path: &Path, name: String) -> Result<FvTable, DamperError> {
             .ok_or_else(|| {
                 DamperError::Input(InputError::Parse {
                     path: path.to_path_buf(),
-                    message: format!("missing column `{want}` (need velocity_m_s,force_n)"),
+                    message: format!(
+                        "missing column `{want}` (need velocity_m_s,force_n){}",
+                        crate::input::header_note(headers.iter())
+                    ),
                 })
             })
     };
@@ -1164,7 +1167,7 @@ fn load_fv_csv(path: &Path, name: String) -> Result<FvTable, DamperError> {
                         path: path.to_path_buf(),
                         element: format!("row {} `{key}`", row + 2),
                         value: format!("\"{s}\""),
-                        reason: "not a finite number".into(),
+                        reason: crate::input::not_a_number(s, "not a finite number"),
                     })
                 })
         };

@@ -639,7 +639,10 @@ pub fn load_csv_profile(path: &Path, track_width_m: f64) -> Result<TrackProfile,
             .position(|h| h.trim() == want)
             .ok_or_else(|| RoadError::Parse {
                 path: path.to_path_buf(),
-                message: format!("missing column `{want}` (need x_m,z_left_m,z_right_m)"),
+                message: format!(
+                    "missing column `{want}` (need x_m,z_left_m,z_right_m){}",
+                    crate::input::header_note(headers.iter())
+                ),
             })
     };
     let cols = [col("x_m")?, col("z_left_m")?, col("z_right_m")?];
@@ -666,7 +669,7 @@ pub fn load_csv_profile(path: &Path, track_width_m: f64) -> Result<TrackProfile,
                         path,
                         &format!("row {} `{}`", row + 2, headers[c].trim()),
                         format!("\"{s}\""),
-                        "not a finite number",
+                        &crate::input::not_a_number(s, "not a finite number"),
                     )
                 })?;
         }

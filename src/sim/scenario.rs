@@ -468,7 +468,7 @@ impl Scenario {
             message: m,
         };
         let mut table: toml::Table =
-            toml::from_str(&text).map_err(|e| perr(e.to_string().trim_end().into()))?;
+            toml::from_str(&text).map_err(|e| perr(crate::input::toml_message(&text, &e)))?;
         let base = table.clone();
         for o in overrides {
             let (k, v) = o

@@ -261,7 +261,7 @@ pub fn overridden_text(
     }
     let mut t: toml::Table = toml::from_str(&text).map_err(|e| InputError::Parse {
         path: path.to_path_buf(),
-        message: e.to_string().trim_end().into(),
+        message: crate::input::toml_message(&text, &e),
     })?;
     for (k, v) in overrides {
         let keys = expand_key(&t, k).map_err(|m| InputError::Parse {
@@ -337,7 +337,7 @@ fn file_has_key(path: &Path, key: &str) -> Result<bool, InputError> {
     let text = crate::input::read_text(path)?;
     let t: toml::Table = toml::from_str(&text).map_err(|e| InputError::Parse {
         path: path.to_path_buf(),
-        message: e.to_string().trim_end().into(),
+        message: crate::input::toml_message(&text, &e),
     })?;
     let Ok(keys) = expand_key(&t, key) else {
         return Ok(false);

@@ -171,7 +171,11 @@ fn lex(text: &str, path: &Path, report: &mut Vec<String>) -> Result<Sections, Ti
                             path,
                             n,
                             format!(
-                                "in [{sec}]: `{tok}` is neither `KEY = value` nor a table number"
+                                "in [{sec}]: `{tok}` is {}",
+                                crate::input::not_a_number(
+                                    tok,
+                                    "neither `KEY = value` nor a table number"
+                                )
                             ),
                         ));
                     }
@@ -220,7 +224,16 @@ fn lex(text: &str, path: &Path, report: &mut Vec<String>) -> Result<Sections, Ti
                 // this model does not read (reported as unused); a number it needs must be
                 // one.
                 Err(_) if !NUMERIC_SECTIONS.contains(&sec.as_str()) => Value::Str(v.to_string()),
-                Err(_) => return Err(perr(path, n, format!("{key} = `{v}`: not a number"))),
+                Err(_) => {
+                    return Err(perr(
+                        path,
+                        n,
+                        format!(
+                            "{key} = `{v}`: {}",
+                            crate::input::not_a_number(v, "not a number")
+                        ),
+                    ));
+                }
             }
         };
         let keys = out.entry(sec.clone()).or_default();
