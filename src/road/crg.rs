@@ -976,6 +976,15 @@ fn parse_header(buf: &[u8], e: &Err_) -> Result<Header, InputError> {
         if section == Section::Ct && !line.starts_with('$') {
             continue;
         }
+        // In a $ROAD_CRG_FILE block only a `$` in the first column ends the block, as the C
+        // library reads it (`tagIsEndOfSection`): an indented `$NAME/…` is a file name that
+        // starts with an environment variable (replaced by its value, see `include_path`).
+        if section == Section::File && !line.starts_with('$') && t.starts_with('$') {
+            if let Some((name, _)) = &mut h.include {
+                name.push_str(strip_comment(t).trim());
+            }
+            continue;
+        }
         if let Some(tag) = t.strip_prefix('$') {
             if tag.starts_with("$$$") {
                 h.data_start = pos;
@@ -1010,6 +1019,18 @@ fn parse_header(buf: &[u8], e: &Err_) -> Result<Header, InputError> {
                         h.include = Some((String::new(), line_no));
                         h.mods.mark_include();
                         Section::File
+                    }
+                    _ if section == Section::File => {
+                        return Err(e.invalid(
+                            format!("line {line_no} $ROAD_CRG_FILE"),
+                            format!("${tag}"),
+                            "a `$` in the first column ends the $ROAD_CRG_FILE block (the \
+                             OpenCRG C library reads the line so, and is then left with no \
+                             file name), so a file name cannot start with an environment \
+                             variable there; indent the line by a space (` $NAME/file.crg`): \
+                             the variable is then replaced by its value from the environment, \
+                             as the library does",
+                        ));
                     }
                     _ => {
                         return Err(e.invalid(
