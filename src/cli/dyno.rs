@@ -33,7 +33,7 @@ use crate::bench::{
     groove_sensitivity, linspace, mode_center_m, run_cycle,
 };
 use crate::damper::{
-    BypassMode, Damper, DamperSpec, DamperState, ValveTopology, VsaDamper, load_damper,
+    BypassMode, Damper, DamperError, DamperSpec, DamperState, ValveTopology, VsaDamper, load_damper,
 };
 use crate::plot::{Band, Series, line_plot};
 
@@ -507,7 +507,26 @@ fn fs(a: &FsArgs) -> anyhow::Result<()> {
 }
 
 fn sensitivity(a: &SensitivityArgs) -> anyhow::Result<()> {
-    let vsa = load_vsa(&a.common)?;
+    if let Ok(DamperSpec::SemiActive { law, file }) = a.common.damper.parse::<DamperSpec>() {
+        let vsa_file = crate::control::load_spec(
+            &law,
+            file.as_deref(),
+            &crate::damper::shipped_path(crate::damper::DEFAULT_VSA_FILE),
+        )?
+        .damper_file;
+        anyhow::bail!(
+            "dyno sensitivity {}: the study varies a VSA's hydraulic parameters without a controller; give the VSA parameter file this semi-active damper drives instead ({})",
+            a.common.damper,
+            vsa_file.display()
+        );
+    }
+    let vsa = load_vsa(&a.common).map_err(|e| match e.downcast_ref::<DamperError>() {
+        Some(DamperError::WrongKind { spec, what, .. }) => anyhow::anyhow!(
+            "dyno sensitivity {spec}: the study varies the VSA's hydraulic parameters (the bypass grooves' diameter, through its model of ports, valves, grooves and oil), and {spec} is {what}, which has none; it takes {}",
+            crate::damper::VSA_NAMES
+        ),
+        _ => e,
+    })?;
     check_positive("--groove-diameter-mm", &a.groove_diameter_mm)?;
     check_positive("--stroke-mm", &[a.stroke_mm])?;
     if let Some(&d) = a.groove_diameter_mm.iter().find(|d| **d > 10.0) {

@@ -38,7 +38,21 @@ pub enum DamperError {
             .unwrap_or_default()
     )]
     UnknownSpec(String),
+    /// A damper of another kind than a command or model needs (a linear damper where the
+    /// VSA's hydraulics are studied).
+    #[error("`{spec}` is {what}, not {needed}")]
+    WrongKind {
+        /// The damper as named.
+        spec: String,
+        /// What it is.
+        what: String,
+        /// What is needed, and the names that give it.
+        needed: String,
+    },
 }
+
+/// The damper names that give a VSA (for errors that need one).
+pub const VSA_NAMES: &str = "vsa, passive_soft, passive_hard (the shipped VSA in one of its modes), MODE:FILE.toml (a VSA parameter file in a mode) or a VSA parameter file (kind = \"vsa\")";
 
 #[derive(Deserialize)]
 struct KindOnly {
@@ -1379,9 +1393,7 @@ impl DamperSpec {
         oil_temperature_c: f64,
     ) -> Result<(crate::control::SemiActiveSpec, VsaDamper), DamperError> {
         let Self::SemiActive { law, file } = self else {
-            return Err(DamperError::UnknownSpec(format!(
-                "{self:?} is not a semi-active damper"
-            )));
+            return Err(self.wrong_kind("a semi-active damper (semi_active:LAW[:FILE])"));
         };
         let spec =
             crate::control::load_spec(law, file.as_deref(), &shipped_path(DEFAULT_VSA_FILE))?;
@@ -1397,8 +1409,45 @@ impl DamperSpec {
         Ok((spec, d))
     }
 
-    /// Load the VSA this spec names (an error for a passive damper).
+    /// The spec as a user writes it (`linear:1000`, `vsa`, a file's path).
+    pub fn as_written(&self) -> String {
+        match self {
+            Self::Vsa { path, mode } if *path == shipped_path(DEFAULT_VSA_FILE) => {
+                mode.damper_name().to_string()
+            }
+            Self::Vsa { path, mode } => format!("{}:{}", mode.damper_name(), path.display()),
+            Self::Linear(c) => format!("linear:{c}"),
+            Self::File(p) => p.display().to_string(),
+            Self::SemiActive { law, file: None } => format!("semi_active:{law}"),
+            Self::SemiActive { law, file: Some(f) } => format!("semi_active:{law}:{}", f.display()),
+        }
+    }
+
+    /// What kind of damper this spec names, in words (a file's kind is not read).
+    fn kind_in_words(&self) -> String {
+        match self {
+            Self::Vsa { .. } => "a VSA".into(),
+            Self::Linear(_) => "a linear damper (F = c·v, one coefficient)".into(),
+            Self::File(p) if p.extension().is_some_and(|e| e == "csv") => {
+                "a force–velocity table".into()
+            }
+            Self::File(_) => "a damper file".into(),
+            Self::SemiActive { .. } => "a semi-active damper (a VSA driven by a controller)".into(),
+        }
+    }
+
+    fn wrong_kind(&self, needed: &str) -> DamperError {
+        DamperError::WrongKind {
+            spec: self.as_written(),
+            what: self.kind_in_words(),
+            needed: needed.into(),
+        }
+    }
+
+    /// Load the VSA this spec names: a [`DamperError::WrongKind`] for any other damper
+    /// (a linear one, an F–V table, a damper file of another `kind`, a semi-active one).
     pub fn load_vsa(&self, oil_temperature_c: f64) -> Result<VsaDamper, DamperError> {
+        let needed = || format!("a VSA (one of {VSA_NAMES})");
         match self {
             Self::Vsa { path, mode } => Ok(VsaDamper::new(
                 load_vsa_params(path)?,
@@ -1406,15 +1455,22 @@ impl DamperSpec {
                 oil_temperature_c,
             )),
             Self::File(path) if path.extension().is_some_and(|e| e == "toml") => {
+                let text = crate::input::read_text(path)?;
+                let kind = damper_file_kind(&text, path)?;
+                if kind != "vsa" {
+                    return Err(DamperError::WrongKind {
+                        spec: self.as_written(),
+                        what: format!("a damper file of kind = \"{kind}\""),
+                        needed: needed(),
+                    });
+                }
                 Ok(VsaDamper::new(
-                    load_vsa_params(path)?,
+                    parse_vsa_params(&text, path)?,
                     BypassMode::PositionSensitive,
                     oil_temperature_c,
                 ))
             }
-            other => Err(DamperError::UnknownSpec(format!(
-                "{other:?} is not a VSA parameter file"
-            ))),
+            other => Err(other.wrong_kind(&needed())),
         }
     }
 }
@@ -1447,63 +1503,79 @@ pub fn load_damper(
                 return Ok(Box::new(load_fv_csv(path, stem)?));
             }
             let text = crate::input::read_text(path)?;
-            let kind: KindOnly = crate::input::parse_toml(path, &text)?;
-            let c = Check {
-                path,
-                slit_loss: 1.0,
-            };
-            match kind.kind.as_str() {
-                "vsa" => Ok(Box::new(
-                    VsaDamper::new(
-                        parse_vsa_params(&text, path)?,
-                        BypassMode::PositionSensitive,
-                        oil_temperature_c,
-                    )
-                    .with_name(stem),
-                )),
-                "linear" => {
-                    let r: RawLinear = crate::input::parse_toml(path, &text)?;
-                    Ok(Box::new(Linear {
-                        name: stem,
-                        coefficient_n_s_m: c
-                            .non_negative("coefficient_n_s_m", r.coefficient_n_s_m)?,
-                    }))
-                }
-                "asymmetric_linear" => {
-                    let r: RawAsymmetric = crate::input::parse_toml(path, &text)?;
-                    Ok(Box::new(AsymmetricLinear {
-                        name: stem,
-                        rebound_n_s_m: c.non_negative("rebound_n_s_m", r.rebound_n_s_m)?,
-                        compression_n_s_m: c
-                            .non_negative("compression_n_s_m", r.compression_n_s_m)?,
-                    }))
-                }
-                "digressive" => {
-                    let r: RawDigressive = crate::input::parse_toml(path, &text)?;
-                    Ok(Box::new(Digressive {
-                        name: stem,
-                        knee_velocity_m_s: c.positive("knee_velocity_m_s", r.knee_velocity_m_s)?,
-                        rebound_low_n_s_m: c
-                            .non_negative("rebound_low_n_s_m", r.rebound_low_n_s_m)?,
-                        rebound_high_n_s_m: c
-                            .non_negative("rebound_high_n_s_m", r.rebound_high_n_s_m)?,
-                        compression_low_n_s_m: c
-                            .non_negative("compression_low_n_s_m", r.compression_low_n_s_m)?,
-                        compression_high_n_s_m: c
-                            .non_negative("compression_high_n_s_m", r.compression_high_n_s_m)?,
-                    }))
-                }
-                "table" => {
-                    let r: RawTable = crate::input::parse_toml(path, &text)?;
-                    let csv = path.parent().unwrap_or(Path::new(".")).join(&r.csv);
-                    Ok(Box::new(load_fv_csv(&csv, stem)?))
-                }
-                other => Err(c.fail(
-                    "kind",
-                    format!("\"{other}\""),
-                    "expected one of vsa, linear, asymmetric_linear, digressive, table",
-                )),
-            }
+            parse_damper_file(&text, path, oil_temperature_c)
         }
+    }
+}
+
+/// The `kind` of a damper file's text (`path` names it in errors).
+pub fn damper_file_kind(text: &str, path: &Path) -> Result<String, DamperError> {
+    let kind: KindOnly = crate::input::parse_toml(path, text)?;
+    Ok(kind.kind)
+}
+
+/// A damper from the text of its TOML file, read once by the caller (`path` names it in
+/// errors, anchors a table's CSV and gives the damper its name).
+pub fn parse_damper_file(
+    text: &str,
+    path: &Path,
+    oil_temperature_c: f64,
+) -> Result<Box<dyn Damper>, DamperError> {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let kind = damper_file_kind(text, path)?;
+    let c = Check {
+        path,
+        slit_loss: 1.0,
+    };
+    match kind.as_str() {
+        "vsa" => Ok(Box::new(
+            VsaDamper::new(
+                parse_vsa_params(text, path)?,
+                BypassMode::PositionSensitive,
+                oil_temperature_c,
+            )
+            .with_name(stem),
+        )),
+        "linear" => {
+            let r: RawLinear = crate::input::parse_toml(path, text)?;
+            Ok(Box::new(Linear {
+                name: stem,
+                coefficient_n_s_m: c.non_negative("coefficient_n_s_m", r.coefficient_n_s_m)?,
+            }))
+        }
+        "asymmetric_linear" => {
+            let r: RawAsymmetric = crate::input::parse_toml(path, text)?;
+            Ok(Box::new(AsymmetricLinear {
+                name: stem,
+                rebound_n_s_m: c.non_negative("rebound_n_s_m", r.rebound_n_s_m)?,
+                compression_n_s_m: c.non_negative("compression_n_s_m", r.compression_n_s_m)?,
+            }))
+        }
+        "digressive" => {
+            let r: RawDigressive = crate::input::parse_toml(path, text)?;
+            Ok(Box::new(Digressive {
+                name: stem,
+                knee_velocity_m_s: c.positive("knee_velocity_m_s", r.knee_velocity_m_s)?,
+                rebound_low_n_s_m: c.non_negative("rebound_low_n_s_m", r.rebound_low_n_s_m)?,
+                rebound_high_n_s_m: c.non_negative("rebound_high_n_s_m", r.rebound_high_n_s_m)?,
+                compression_low_n_s_m: c
+                    .non_negative("compression_low_n_s_m", r.compression_low_n_s_m)?,
+                compression_high_n_s_m: c
+                    .non_negative("compression_high_n_s_m", r.compression_high_n_s_m)?,
+            }))
+        }
+        "table" => {
+            let r: RawTable = crate::input::parse_toml(path, text)?;
+            let csv = path.parent().unwrap_or(Path::new(".")).join(&r.csv);
+            Ok(Box::new(load_fv_csv(&csv, stem)?))
+        }
+        other => Err(c.fail(
+            "kind",
+            format!("\"{other}\""),
+            "expected one of vsa, linear, asymmetric_linear, digressive, table",
+        )),
     }
 }

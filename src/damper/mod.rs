@@ -23,8 +23,8 @@ mod thermal;
 mod vsa;
 
 pub use config::{
-    DEFAULT_VSA_FILE, DamperError, DamperSpec, load_damper, load_vsa_params, parse_vsa_params,
-    shipped_path,
+    DEFAULT_VSA_FILE, DamperError, DamperSpec, VSA_NAMES, damper_file_kind, load_damper,
+    load_vsa_params, parse_damper_file, parse_vsa_params, shipped_path,
 };
 pub use flow::{
     BypassGrooves, ControlValve, DoubleLandCheckValve, NotchedValve, Orifice, Restriction,
