@@ -189,10 +189,18 @@ pub fn build_damper(
     };
     Ok(match spec {
         DamperSpec::Vsa { .. } if !exact => Arc::new(TabulatedVsa::new(spec.load_vsa(t0)?, grid)),
-        DamperSpec::File(p)
-            if !exact && p.extension().is_some_and(|e| e == "toml") && is_vsa_file(p) =>
-        {
-            Arc::new(TabulatedVsa::new(spec.load_vsa(t0)?, grid))
+        DamperSpec::File(p) if p.extension().is_some_and(|e| e == "toml") => {
+            // Read once: its kind decides how the same text is loaded.
+            let text = crate::input::read_text(p)?;
+            if !exact && crate::damper::damper_file_kind(&text, p)? == "vsa" {
+                let params = crate::damper::parse_vsa_params(&text, p)?;
+                Arc::new(TabulatedVsa::new(
+                    crate::damper::VsaDamper::new(params, BypassMode::PositionSensitive, t0),
+                    grid,
+                ))
+            } else {
+                Arc::from(crate::damper::parse_damper_file(&text, p, t0)?)
+            }
         }
         DamperSpec::SemiActive { .. } => {
             let (ctl, d) = spec.load_semi_active(t0)?;
@@ -209,14 +217,6 @@ pub fn build_damper(
         }
         _ => Arc::from(load_damper(spec, t0)?),
     })
-}
-
-fn is_vsa_file(p: &Path) -> bool {
-    crate::input::read_text(p)
-        .ok()
-        .and_then(|t| toml::from_str::<toml::Table>(&t).ok())
-        .and_then(|t| t.get("kind").and_then(|k| k.as_str().map(|s| s == "vsa")))
-        .unwrap_or(false)
 }
 
 /// Short name of a damper spec for reports.
