@@ -466,23 +466,41 @@ pub struct Run {
     rim_speed_m_s: Vec<f64>,
 }
 
+/// How a settle ended ([`settle_until_still`]).
+pub struct Settled {
+    /// The last step's output.
+    pub last: crate::vehicle::StepOutput,
+    /// Whether every wheel's travel rate stayed below the threshold for the last 0.5 s.
+    pub still: bool,
+    /// Settled time, s.
+    pub time_s: f64,
+    /// Per corner, the range of wheel travel (bump +) and of the damper's piston position
+    /// over the settle's last 0.5 s, m: `[(travel min, max), (piston min, max)]`.
+    pub ranges_m: Vec<[(f64, f64); 2]>,
+}
+
 /// Settle `world` at standstill on `road`, wheels unbraked: at least `min_s`, then on
 /// until every wheel's travel rate has stayed below 0.05 mm/s for 0.5 s (at most 30 s
 /// more: a soft, lightly damped corner is still 2 % off after three of its periods).
-/// Returns the last step's output.
+/// Returns the last step's output, whether the wheels came to rest, and where they moved
+/// in the last 0.5 s (for [`statics::check_rest_state`]).
 pub(crate) fn settle_until_still(
     world: &mut VehicleWorld,
     road: &dyn Road,
     min_s: f64,
-) -> Result<crate::vehicle::StepOutput, VehicleError> {
+) -> Result<Settled, VehicleError> {
     let dt = world.world.integration_parameters.dt;
     // A braked wheel's patch cannot move along the road: with anti-dive/anti-squat
     // geometry the tyre would hold the suspension off its free equilibrium.
     let hold = vec![CornerInputs::default(); world.corner_ids().len()];
     let min_steps = (min_s / dt).round() as usize;
     let max_steps = min_steps.max(1) + (30.0 / dt).round() as usize;
+    let window = ((0.5 / dt).round() as usize).max(1);
     let mut quiet = 0usize;
     let mut last = None;
+    // (travel, piston) of each corner over the last `window` steps.
+    let mut recent: std::collections::VecDeque<Vec<(f64, f64)>> =
+        std::collections::VecDeque::with_capacity(window + 1);
     for i in 0..max_steps {
         let o = world.step(
             Ground::Road {
@@ -496,12 +514,39 @@ pub(crate) fn settle_until_still(
             .iter()
             .all(|c| c.suspension_velocity_m_s.abs() < 5e-5);
         quiet = if still { quiet + 1 } else { 0 };
+        recent.push_back(
+            o.corners
+                .iter()
+                .map(|c| (c.suspension_travel_m, c.damper_position_m))
+                .collect(),
+        );
+        if recent.len() > window {
+            recent.pop_front();
+        }
         last = Some(o);
         if i + 1 >= min_steps && quiet as f64 * dt >= 0.5 {
             break;
         }
     }
-    Ok(last.expect("at least one settling step"))
+    let last = last.expect("at least one settling step");
+    let ranges_m = (0..last.corners.len())
+        .map(|k| {
+            let span = |f: fn(&(f64, f64)) -> f64| {
+                recent
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                        (lo.min(f(&r[k])), hi.max(f(&r[k])))
+                    })
+            };
+            [span(|r| r.0), span(|r| r.1)]
+        })
+        .collect();
+    Ok(Settled {
+        still: quiet as f64 * dt >= 0.5,
+        time_s: last.time_s,
+        last,
+        ranges_m,
+    })
 }
 
 /// Front and rear axle x in the chassis frame, m.
@@ -551,7 +596,10 @@ impl Run {
         // sliding down the local slopes. A car that sets off still bouncing would turn the
         // anti-geometry's fore-aft patch motion into a tyre-force pulse.
         world.set_floating_pads(setup.road.is_flat());
-        settle_until_still(&mut world, &setup.road, s.settle_s)?;
+        let rest = settle_until_still(&mut world, &setup.road, s.settle_s)?;
+        for note in statics::check_rest_state(v, &setup.dampers, &rest)?.all() {
+            eprintln!("note: {} with {}: {note}", s.name, setup.damper_name);
+        }
         world.set_floating_pads(false);
         world.set_damper_heat(s.damper_heat);
         world.set_contact_mode(s.tire_contact);

@@ -149,6 +149,147 @@ pub(crate) fn subtree_mass(cfg: &VehicleConfig, link: &str) -> f64 {
     m
 }
 
+/// What [`check_rest_state`] found that does not refuse a run, one line per corner.
+#[derive(Debug, Default)]
+pub struct RestNotes {
+    /// Corners whose wheels had not come to rest when the settle ended (a lightly damped
+    /// corner): the run starts from that motion.
+    pub moving: Vec<String>,
+    /// Corners resting on (or hanging from) a stop's elastomer, clear of solid.
+    pub on_stops: Vec<String>,
+}
+
+impl RestNotes {
+    /// Every note.
+    pub fn all(self) -> impl Iterator<Item = String> {
+        self.moving.into_iter().chain(self.on_stops)
+    }
+}
+
+/// Check the state a vehicle settled into at rest (`settled`; `dampers` in corner order)
+/// against what a vehicle can rest in: every damper's piston inside its stroke (a damper
+/// that knows it) and no end stop compressed past solid (beyond it the elastomer would
+/// have to pass through itself: the stops end the wheel's travel, see
+/// [`VehicleConfig::check_stroke`]). A corner out of either is refused, naming the corner,
+/// the damper, the rest position, the stroke and what to change. A settle that did not
+/// come to rest is judged by where its wheels moved over its last 0.5 s: a corner thrown
+/// about past a stop's solid point (driven into the stop's near-solid end, stiffer than
+/// the step resolves) has no rest state either.
+///
+/// A corner resting on a stop's elastomer (clear of solid) can be a design (progressive
+/// bump stops engaged at ride height) or a heavy load case, and a lightly damped corner
+/// may still move after the settle's 30 s: neither is refused, both are in the notes.
+pub fn check_rest_state(
+    cfg: &VehicleConfig,
+    dampers: &[Arc<dyn Damper>],
+    settled: &super::Settled,
+) -> Result<RestNotes, VehicleError> {
+    let mut notes = RestNotes::default();
+    let mm = |v: f64| v * 1e3;
+    for (k, (c, d)) in cfg.corners.iter().zip(dampers).enumerate() {
+        let id = c.id.as_str();
+        let o = &settled.last.corners[k];
+        let (s, x) = (o.suspension_travel_m, o.damper_position_m);
+        let [(s_lo, s_hi), (x_lo, x_hi)] = if settled.still {
+            [(s, s), (x, x)]
+        } else {
+            settled.ranges_m[k]
+        };
+        let (bump, rebound) = (c.stops.bump.solid_m(), c.stops.rebound.solid_m());
+        let stroke = d.travel_range_m();
+        let compressed = s_hi > bump || stroke.is_some_and(|(lo, _)| x_lo < lo);
+        let extended = s_lo < -rebound || stroke.is_some_and(|(_, hi)| x_hi > hi);
+        if compressed || extended {
+            // The side it left its travel on, and how far it went.
+            let (xs, ss) = if compressed {
+                (x_lo, s_hi)
+            } else {
+                (x_hi, s_lo)
+            };
+            let stop = if compressed {
+                "jounce bumper"
+            } else {
+                "rebound stop"
+            };
+            let stroke_text = match stroke {
+                Some((lo, hi)) if xs < lo || xs > hi => {
+                    format!("outside its stroke of {:.1} to {:.1} mm", mm(lo), mm(hi))
+                }
+                Some((lo, hi)) => format!(
+                    "inside its stroke of {:.1} to {:.1} mm, but only with the {stop} {:.1} mm past solid",
+                    mm(lo),
+                    mm(hi),
+                    mm(if compressed { ss - bump } else { -ss - rebound })
+                ),
+                None => format!(
+                    "beyond the end of its travel (the damper knows no stroke of its own: its travel ends where the {stop} is solid, at {:.1} mm of wheel travel)",
+                    mm(if compressed { bump } else { -rebound })
+                ),
+            };
+            let state = if settled.still {
+                format!(
+                    "after the static settle, corner {id}'s damper `{}` rests at {:.1} mm, {stroke_text}, at {:.1} mm of wheel travel from design",
+                    d.name(),
+                    mm(xs),
+                    mm(ss)
+                )
+            } else {
+                format!(
+                    "corner {id} did not come to rest in the static settle ({:.1} s; its wheel still moving at {:.3} m/s): over the last 0.5 s its damper `{}` went to {:.1} mm, {stroke_text}, at {:.1} mm of wheel travel from design (a wheel driven into a stop's near-solid end bounces there instead of settling)",
+                    settled.time_s,
+                    o.suspension_velocity_m_s.abs(),
+                    d.name(),
+                    mm(xs),
+                    mm(ss)
+                )
+            };
+            let change = if compressed {
+                "The spring holds too little of the corner's load: raise spring_preload_n or spring_rate_n_m (or lighten the corner)"
+            } else {
+                "The spring pushes the wheel down harder than the corner's load holds it up: lower spring_preload_n"
+            };
+            return Err(VehicleError::Input(crate::input::InputError::Invalid {
+                path: cfg.path.clone(),
+                key: format!("corners.{id}"),
+                value: format!(
+                    "damper piston at {:.1} mm at rest (spring_preload_n = {})",
+                    mm(xs),
+                    c.spring_preload_n
+                ),
+                reason: format!(
+                    "{state}, {:.0} N on the tyre: no vehicle can rest there. {change}; or move the ride height (piston_offset_from_groove_center_mm, or the design position in the URDF), or use a damper with a longer stroke (geometry.stroke_mm of its file)",
+                    o.tire.fz_n
+                ),
+            }));
+        }
+        if !settled.still && o.suspension_velocity_m_s.abs() >= 5e-5 {
+            notes.moving.push(format!(
+                "{}: corner {id} did not come to rest in the static settle ({:.1} s; its wheel still moving at {:.2} mm/s, within {:.1} to {:.1} mm of wheel travel over the last 0.5 s): a lightly damped corner; the run starts from that motion",
+                cfg.path.display(),
+                settled.time_s,
+                mm(o.suspension_velocity_m_s.abs()),
+                mm(s_lo),
+                mm(s_hi)
+            ));
+        }
+        if o.stop_force_n.abs() > 1.0 {
+            let (stop, how) = if o.stop_force_n > 0.0 {
+                ("jounce bumper", "rests on")
+            } else {
+                ("rebound stop", "hangs on")
+            };
+            notes.on_stops.push(format!(
+                "{}: corner {id} {how} its {stop} at rest ({:.0} N of the stop at the wheel, {:.1} mm of wheel travel from design, {:.0} N on the tyre): the suspension starts on the stop's rate, not the spring's",
+                cfg.path.display(),
+                o.stop_force_n.abs(),
+                mm(s),
+                o.tire.fz_n
+            ));
+        }
+    }
+    Ok(notes)
+}
+
 /// Settle a vehicle on a flat road for `settle_s` and report its static state.
 pub fn settle_statics(
     cfg: &VehicleConfig,
@@ -170,7 +311,14 @@ pub fn settle_statics(
     // tyres resist the track change; with anti-geometry and a roll centre above the
     // ground both held the suspension away from its free ride height.
     w.set_floating_pads(true);
-    let out = super::settle_until_still(&mut w, &road, settle_s)?;
+    let settled = super::settle_until_still(&mut w, &road, settle_s)?;
+    // Resting on a stop is reported (`static_stop_force_n`, a load case's
+    // `resting_on_stops`); a corner still moving is said here, since these statics are
+    // then a snapshot of its motion.
+    for note in check_rest_state(cfg, &dampers, &settled)?.moving {
+        eprintln!("note: {note}");
+    }
+    let out = settled.last;
     let (xf, xr) = axle_positions(cfg);
     // Whole-vehicle CoM from the bodies.
     let (mut m, mut mx, mut mz) = (0.0, 0.0, 0.0);
