@@ -469,22 +469,22 @@ fn compare_scenario(
         }
     }
     let mut scenario = Scenario::load(scenario_path, &a.set)?;
+    // The vehicle and the road are read once for every run: the runs cannot see two
+    // versions of a file edited meanwhile, and a clone of the road shares an ISO 8608
+    // surface's tile cache, so the runs together hold what the road's memory check
+    // allowed for one.
+    let vehicle = crate::vehicle::VehicleConfig::load(&scenario.vehicle)?;
     if let Some(case) = &a.load_case {
-        super::check_load_case_flag(&scenario.vehicle, case)?;
+        super::check_load_case_flag(&vehicle, case)?;
         scenario.load_case = Some(case.clone());
     }
-    let mut setups = Vec::new();
+    let mut setups: Vec<RunSetup> = Vec::new();
     for d in &a.dampers {
+        let road = setups.first().map(|s| &s.road);
         setups.push(
-            RunSetup::load(scenario.clone(), Some(d)).with_context(|| format!("damper `{d}`"))?,
+            RunSetup::with_vehicle(scenario.clone(), &vehicle, road, Some(d))
+                .with_context(|| format!("damper `{d}`"))?,
         );
-    }
-    // One road for every run: a clone shares an ISO 8608 surface's tile cache, so the
-    // runs together hold what the road's memory check allowed for one.
-    if let Some(road) = setups.first().map(|s| s.road.clone()) {
-        for s in setups.iter_mut().skip(1) {
-            s.road = road.clone();
-        }
     }
     // Two runs of one name, or of names a recording cannot tell apart (its entity paths
     // hold the names' path-safe keys), would overwrite each other.

@@ -45,20 +45,30 @@ pub fn run_cmd(a: &ConvergeArgs) -> anyhow::Result<()> {
         anyhow::bail!("--steps-ms: give at least two steps (the finest is the reference)");
     }
     // Every scenario loads (and every step is a valid `dt_s`) before anything runs.
+    // Each scenario's file, vehicle and road are read once for all its steps (a vehicle or
+    // road that does not load fails that scenario's runs, as a run's error would).
     let mut jobs = Vec::new();
     let mut groups = Vec::new();
-    for path in &a.scenarios {
-        let scenario = Scenario::load(path, &a.set)?;
+    let mut parts = Vec::new();
+    for (k, path) in a.scenarios.iter().enumerate() {
+        let text = Scenario::read(path)?;
+        let scenario = Scenario::parse(&text, path, &a.set)?;
         groups.push(groups_of(&scenario)?);
+        parts.push(
+            crate::vehicle::VehicleConfig::load(&scenario.vehicle)
+                .map_err(anyhow::Error::from)
+                .and_then(|v| Ok((v, crate::road::load_road(&scenario.road)?)))
+                .map_err(|e| format!("{e:#}")),
+        );
         for &dt in &steps {
             let mut set = a.set.clone();
             set.push(format!("dt_s={dt}"));
             // The time series is not written here: a CSV rate the step cannot give does
             // not stop the study.
             set.push(format!("csv_rate_hz={}", 1.0 / dt));
-            let scenario = Scenario::load(path, &set)
+            let scenario = Scenario::parse(&text, path, &set)
                 .with_context(|| format!("converge: {} at {} ms", path.display(), dt * 1e3))?;
-            jobs.push((path.clone(), dt, scenario));
+            jobs.push((path.clone(), dt, scenario, k));
         }
     }
     let out = OutputDir::prepare(
@@ -86,10 +96,20 @@ pub fn run_cmd(a: &ConvergeArgs) -> anyhow::Result<()> {
             s.spawn(|| {
                 loop {
                     let job = queue.lock().unwrap_or_else(|e| e.into_inner()).pop();
-                    let Some((i, (path, dt, scenario))) = job else {
+                    let Some((i, (path, dt, scenario, k))) = job else {
                         break;
                     };
-                    let metrics = RunSetup::load(scenario, a.damper.as_deref())
+                    let metrics = parts[k]
+                        .as_ref()
+                        .map_err(|e| anyhow::anyhow!("{e}"))
+                        .and_then(|(vehicle, road)| {
+                            RunSetup::with_vehicle(
+                                scenario,
+                                vehicle,
+                                Some(road),
+                                a.damper.as_deref(),
+                            )
+                        })
                         .and_then(|setup| {
                             let r = run(&setup, &mut [], false)?;
                             Ok(crate::sim::report::run_metrics(&setup, &r))

@@ -165,7 +165,11 @@ pub fn run(c: &MetricsCommand) -> anyhow::Result<()> {
     }
     let mut acc = ComfortAccumulator::new(w, fs_hz);
     let mut prev = f64::NAN;
-    for_each_sample(a, |row, t, x| {
+    let mut first = f64::NAN;
+    let n2 = for_each_sample(a, |row, t, x| {
+        if row == 0 {
+            first = t;
+        }
         if row > 0 && ((t - prev) / dt - 1.0).abs() > 0.01 {
             anyhow::bail!(
                 "{}: row {}: time step {} s differs from the mean {dt} s; resample to a uniform rate first",
@@ -178,6 +182,14 @@ pub fn run(c: &MetricsCommand) -> anyhow::Result<()> {
         acc.push(x);
         Ok(())
     })?;
+    // The file is read twice (an input must be a regular file, see `input::open_stream`):
+    // the second pass must have read what the first did.
+    if n2 != n || first.to_bits() != t0.to_bits() || prev.to_bits() != t_last.to_bits() {
+        anyhow::bail!(
+            "{}: the file changed while it was read (the first pass read {n} samples from t = {t0} to {t_last} s, the second {n2} from {first} to {prev} s); copy it and give the copy",
+            a.input.display()
+        );
+    }
     let t = [t0, t_last];
     let fs = 1.0 / dt;
     let m = acc.finish();

@@ -156,8 +156,11 @@ pub(crate) fn check_positive(flag: &str, values: &[f64]) -> anyhow::Result<()> {
 /// A `--load-case NAME` flag checked against the vehicle it applies to, so that a case the
 /// vehicle does not define is an error that names the flag, the cases there are and the
 /// closest of them.
-pub(crate) fn check_load_case_flag(vehicle: &Path, case: &str) -> anyhow::Result<()> {
-    let v = crate::vehicle::VehicleConfig::load(vehicle)?;
+pub(crate) fn check_load_case_flag(
+    v: &crate::vehicle::VehicleConfig,
+    case: &str,
+) -> anyhow::Result<()> {
+    let vehicle = &v.path;
     let names: Vec<&str> = v.load_cases.iter().map(|c| c.name.as_str()).collect();
     if names.contains(&case) {
         return Ok(());

@@ -111,11 +111,13 @@ pub const RUN_OUTPUT_PREFIXES: [&str; 1] = ["damper_fv_"];
 
 pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     let mut scenario = Scenario::load(&a.scenario, &a.set)?;
+    // Read once, for the flag's check and the run.
+    let vehicle = VehicleConfig::load(&scenario.vehicle)?;
     if let Some(case) = &a.load_case {
-        super::check_load_case_flag(&scenario.vehicle, case)?;
+        super::check_load_case_flag(&vehicle, case)?;
         scenario.load_case = Some(case.clone());
     }
-    let setup = RunSetup::load(scenario, a.damper.as_deref())?;
+    let setup = RunSetup::with_vehicle(scenario, &vehicle, None, a.damper.as_deref())?;
     let record_every = a
         .telemetry
         .every(setup.scenario.dt_s, setup.scenario.duration_s)?;

@@ -250,7 +250,21 @@ pub fn damper_label(spec: &DamperSpec) -> String {
 impl RunSetup {
     /// Load a scenario's vehicle, dampers (or `damper_override`) and road.
     pub fn load(scenario: Scenario, damper_override: Option<&str>) -> anyhow::Result<Self> {
-        let mut vehicle = VehicleConfig::load(&scenario.vehicle)?;
+        let vehicle = VehicleConfig::load(&scenario.vehicle)?;
+        Self::with_vehicle(scenario, &vehicle, None, damper_override)
+    }
+
+    /// [`RunSetup::load`] with the scenario's vehicle (and road, if given) already loaded,
+    /// so that several runs of one command (a comparison's dampers, a convergence study's
+    /// steps) read each file once and share what they read. `vehicle` is the file the
+    /// scenario names, before its load case (applied here).
+    pub fn with_vehicle(
+        scenario: Scenario,
+        vehicle: &VehicleConfig,
+        road: Option<&RoadModel>,
+        damper_override: Option<&str>,
+    ) -> anyhow::Result<Self> {
+        let mut vehicle = vehicle.clone();
         if let Some(case) = &scenario.load_case {
             vehicle = vehicle.with_load_case(case)?;
         }
@@ -274,7 +288,10 @@ impl RunSetup {
             Some(s) => damper_label(s),
             None => damper_label(&vehicle.corners[0].damper),
         };
-        let road = load_road(&scenario.road)?;
+        let road = match road {
+            Some(r) => r.clone(),
+            None => load_road(&scenario.road)?,
+        };
         Ok(Self {
             scenario,
             vehicle,

@@ -462,13 +462,24 @@ pub fn apply_override(table: &mut toml::Table, key: &str, value: &str) -> Result
 impl Scenario {
     /// Load a scenario with `overrides` (`key=value`) applied.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let text = crate::input::read_text(path).map_err(|e| missing_scenario(e, path))?;
+        Self::parse(&Self::read(path)?, path, overrides)
+    }
+
+    /// The text of a scenario file, for [`Scenario::parse`] (a missing file named with the
+    /// closest scenario files).
+    pub fn read(path: &Path) -> Result<String, ScenarioError> {
+        crate::input::read_text(path).map_err(|e| missing_scenario(e, path))
+    }
+
+    /// [`Scenario::load`] from the file's text, read once by the caller (a study that
+    /// builds one scenario per step); `path` names it in errors and anchors its files.
+    pub fn parse(text: &str, path: &Path, overrides: &[String]) -> Result<Self, ScenarioError> {
         let perr = |m: String| ScenarioError::Parse {
             path: path.to_path_buf(),
             message: m,
         };
         let mut table: toml::Table =
-            toml::from_str(&text).map_err(|e| perr(crate::input::toml_message(&text, &e)))?;
+            toml::from_str(text).map_err(|e| perr(crate::input::toml_message(text, &e)))?;
         let base = table.clone();
         for o in overrides {
             let (k, v) = o
