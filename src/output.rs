@@ -127,13 +127,125 @@ pub fn commit_together<T>(write: impl FnOnce() -> anyhow::Result<T>) -> anyhow::
 }
 
 /// Write `path` atomically with `write`, which writes the file at the path it is given.
+/// A failure names `path` and its cause ([`write_error`]).
 pub fn write_with<F>(path: &Path, write: F) -> anyhow::Result<()>
 where
     F: FnOnce(&Path) -> anyhow::Result<()>,
 {
     let staged = Staged::new(path);
-    write(staged.tmp_path()).with_context(|| format!("cannot write {}", path.display()))?;
+    write(staged.tmp_path()).map_err(|e| write_error(path, &e))?;
     staged.commit()
+}
+
+/// The error of a failed write of the output `dest`: `cannot write DEST: CAUSE`, the cause
+/// being the I/O error under the writer's own errors (a PNG encoder's, a CSV or Parquet
+/// writer's) when there is one, and what it means where that is not plain: a full file
+/// system (`No space left on device`, or no free block left where `dest` goes when the
+/// writer's error hides its cause) names the directory whose file system is full.
+pub fn write_error(dest: &Path, e: &anyhow::Error) -> anyhow::Error {
+    let io = e
+        .chain()
+        .find_map(|c| c.downcast_ref::<std::io::Error>())
+        .map(|io| (io.raw_os_error(), io.to_string()))
+        .or_else(|| os_error_in(&format!("{e:?}")).map(|io| (io.raw_os_error(), io.to_string())));
+    let dir = dest
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let full = |why: &str| {
+        format!(
+            " ({why}: the file system holding {} is full; free space there, or write elsewhere)",
+            dir.display()
+        )
+    };
+    match io {
+        Some((code, text)) => anyhow::anyhow!(
+            "cannot write {}: {text}{}",
+            dest.display(),
+            match code {
+                Some(ENOSPC) => full("no space left"),
+                Some(EDQUOT) => format!(
+                    " (the disk quota of the file system holding {} is used up)",
+                    dir.display()
+                ),
+                Some(EFBIG) => " (larger than this process or its file system may write: a file-size limit, `ulimit -f`)".into(),
+                _ => String::new(),
+            }
+        ),
+        None if no_space_left(dir) => anyhow::anyhow!(
+            "cannot write {}: {e:#}{}",
+            dest.display(),
+            full("no free block is left")
+        ),
+        None => anyhow::anyhow!("cannot write {}: {e:#}", dest.display()),
+    }
+}
+
+/// Linux error numbers [`write_error`] explains.
+const EFBIG: i32 = 27;
+const ENOSPC: i32 = 28;
+const EDQUOT: i32 = 122;
+
+/// An OS error a writer reports only in its text (the PNG encoder wraps the I/O error in
+/// its own without a source): `Os { code: 28, … }` or `(os error 28)`.
+fn os_error_in(text: &str) -> Option<std::io::Error> {
+    let code = |after: &str| {
+        text.split(after).nth(1).and_then(|rest| {
+            let digits: String = rest.chars().take_while(char::is_ascii_digit).collect();
+            digits.parse::<i32>().ok()
+        })
+    };
+    code("Os { code: ")
+        .or_else(|| code("(os error "))
+        .map(std::io::Error::from_raw_os_error)
+}
+
+/// Is no block left for an unprivileged writer on the file system holding `dir`?
+fn no_space_left(dir: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        rustix::fs::statvfs(dir).is_ok_and(|st| st.f_blocks > 0 && st.f_bavail == 0)
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = dir;
+        false
+    }
+}
+
+/// A writer of the output `dest` whose I/O errors name it ([`write_error`]'s message, the
+/// error kind kept): for a file written in pieces outside [`write_with`] (a run's time
+/// series, written as the run goes), whose errors would otherwise surface bare (`No space
+/// left on device`) wherever a write happens to fail.
+#[derive(Debug)]
+pub struct NamedWriter<W> {
+    inner: W,
+    dest: PathBuf,
+}
+
+impl<W> NamedWriter<W> {
+    /// Wrap `inner`, which writes the output `dest` (or its staged temporary).
+    pub fn new(inner: W, dest: &Path) -> Self {
+        Self {
+            inner,
+            dest: dest.to_path_buf(),
+        }
+    }
+
+    fn name(&self, e: std::io::Error) -> std::io::Error {
+        let kind = e.kind();
+        let message = write_error(&self.dest, &anyhow::Error::from(e)).to_string();
+        std::io::Error::new(kind, message)
+    }
+}
+
+impl<W: std::io::Write> std::io::Write for NamedWriter<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.inner.write(buf).map_err(|e| self.name(e))
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush().map_err(|e| self.name(e))
+    }
 }
 
 /// Write `bytes` to `path` atomically.
@@ -371,6 +483,72 @@ impl OutputDir {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A writer whose every write fails as on a full disk.
+    struct Full;
+
+    impl std::io::Write for Full {
+        fn write(&mut self, _: &[u8]) -> std::io::Result<usize> {
+            Err(std::io::Error::from_raw_os_error(ENOSPC))
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Err(std::io::Error::from_raw_os_error(ENOSPC))
+        }
+    }
+
+    /// A full disk names the file being written and the directory whose file system is
+    /// full, however the error reaches the command: through the named writer of a file
+    /// written as a run goes (behind a buffer), from a writer inside `write_with`, or
+    /// buried in a PNG encoder's error text.
+    #[test]
+    fn a_failed_write_names_the_file_and_a_full_disk_its_directory() {
+        use std::io::Write;
+        let dest = Path::new("/out/run/timeseries.csv");
+        let mut w = std::io::BufWriter::new(NamedWriter::new(Full, dest));
+        w.write_all(b"time_s\n").unwrap(); // buffered
+        let e = w.flush().unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::StorageFull);
+        let m = anyhow::Error::from(e).to_string();
+        assert!(
+            m.starts_with("cannot write /out/run/timeseries.csv: No space left on device")
+                && m.contains("the file system holding /out/run is full"),
+            "{m}"
+        );
+        let d = tempfile::tempdir().unwrap();
+        let dest = d.path().join("metrics.json");
+        let e = write_with(&dest, |p| {
+            let mut f = std::fs::File::create(p)?;
+            Full.write_all(b"{}")?;
+            f.flush()?;
+            Ok(())
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains(&format!("cannot write {}", dest.display()))
+                && e.contains("os error 28")
+                && e.contains(&d.path().display().to_string()),
+            "{e}"
+        );
+        assert!(std::fs::read_dir(d.path()).unwrap().next().is_none());
+        // The PNG encoder's error has no source, only its text.
+        let png = anyhow::anyhow!(
+            "backend error: Drawing backend error: ImageError(IoError(Os {{ code: 28, kind: StorageFull, message: \"No space left on device\" }}))"
+        );
+        let e = write_error(Path::new("/out/fv.png"), &png).to_string();
+        assert!(
+            e.starts_with("cannot write /out/fv.png: No space left on device (os error 28)")
+                && !e.contains("ImageError"),
+            "{e}"
+        );
+        // A file-size limit is told from a full disk.
+        let e = write_error(
+            Path::new("/out/r.rrd"),
+            &std::io::Error::from_raw_os_error(EFBIG).into(),
+        )
+        .to_string();
+        assert!(e.contains("File too large") && e.contains("ulimit"), "{e}");
+    }
 
     #[test]
     fn an_uncommitted_file_never_appears_under_its_name() {

@@ -1258,7 +1258,8 @@ pub fn row_into(s: &Sample, r: &mut Vec<f64>) {
 /// Writes the time series CSV at a decimated rate, under a temporary name until
 /// [`CsvObserver::commit`] (see [`crate::output`]).
 pub struct CsvObserver {
-    writer: std::io::BufWriter<std::fs::File>,
+    /// Every write error names the file ([`crate::output::NamedWriter`]).
+    writer: std::io::BufWriter<crate::output::NamedWriter<std::fs::File>>,
     staged: crate::output::Staged,
     every: usize,
     count: usize,
@@ -1272,9 +1273,12 @@ impl CsvObserver {
     pub fn new(path: &Path, rate_hz: f64, dt_s: f64) -> anyhow::Result<Self> {
         let staged = crate::output::Staged::new(path);
         let file = std::fs::File::create(staged.tmp_path())
-            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+            .map_err(|e| crate::output::write_error(path, &e.into()))?;
         Ok(Self {
-            writer: std::io::BufWriter::with_capacity(1 << 16, file),
+            writer: std::io::BufWriter::with_capacity(
+                1 << 16,
+                crate::output::NamedWriter::new(file, path),
+            ),
             staged,
             every: decimation(rate_hz, dt_s)
                 .map_err(|why| anyhow::anyhow!("time series at {rate_hz} Hz: {why}"))?,
@@ -1286,18 +1290,12 @@ impl CsvObserver {
 
     /// Flush and move the finished file into place.
     pub fn commit(mut self) -> anyhow::Result<()> {
-        let dest = self.staged.dest().to_path_buf();
-        self.writer
-            .flush()
-            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", dest.display()))?;
+        // The writer's errors name the file already.
+        self.writer.flush()?;
         let Self { writer, staged, .. } = self;
         // A rename, not an fsync: the file is complete when it appears (an interrupted
         // command leaves only the temporary), at no cost to the run.
-        drop(
-            writer
-                .into_inner()
-                .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", dest.display()))?,
-        );
+        drop(writer.into_inner().map_err(|e| e.into_error())?);
         staged.commit()
     }
 }

@@ -195,9 +195,18 @@ impl Recorder {
     pub fn flush(&self) -> anyhow::Result<()> {
         for (rec, sink) in self.streams.iter().zip(&self.sinks) {
             match sink {
-                Sink::File => rec
-                    .flush_blocking()
-                    .map_err(|e| anyhow::anyhow!("flushing the recording: {e}"))?,
+                Sink::File => rec.flush_blocking().map_err(|e| {
+                    let dest = self
+                        .staged
+                        .lock()
+                        .ok()
+                        .and_then(|s| s.as_ref().map(|s| s.dest().to_path_buf()))
+                        .unwrap_or_default();
+                    crate::output::write_error(
+                        &dest,
+                        &anyhow::anyhow!("the recording's writer stopped ({e})"),
+                    )
+                })?,
                 Sink::Viewer(what) => {
                     if let Err(e) = rec.flush_with_timeout(viewer::FLUSH) {
                         eprintln!(
