@@ -471,6 +471,16 @@ pub fn invisible_note(s: &str) -> Option<String> {
         })
 }
 
+/// The first invisible character ([`is_invisible`]) of a file's text, with its line and
+/// column, for a parser's error that does not show the input (`invisible character U+FEFF
+/// (…) at line 3, column 20`).
+pub fn invisible_in_text(text: &str) -> Option<String> {
+    text.lines().enumerate().find_map(|(i, line)| {
+        invisible_note(line)
+            .map(|n| n.replacen(" at column ", &format!(" at line {}, column ", i + 1), 1))
+    })
+}
+
 /// `why` the text `s` is not a number, naming an invisible character in it ([`is_invisible`]:
 /// a byte-order mark, a no-break space copied along with the digits), which the error
 /// could not show otherwise.

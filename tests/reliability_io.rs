@@ -638,3 +638,123 @@ fn a_full_disk_leaves_no_part_of_a_comparison() {
         "left after the failed compare: {left:?} ({err})"
     );
 }
+
+/// Issue 25, second round: a pipe as an input (the shell's `<(…)` gives `/dev/fd/63`, which
+/// can be read once and has no size) is refused before anything is read, saying what it
+/// is and how to pass the data instead: the one reader refuses it for every input, so no
+/// input is half-read on its second read (`metrics comfort` reads its CSV twice, a
+/// damper's kind was read before the damper). A FIFO with a writer waiting behind it is
+/// refused the same way, without blocking either side.
+#[test]
+fn a_pipe_as_an_input_is_refused_saying_how_to_pass_it() {
+    let d = tempfile::tempdir().unwrap();
+    let exe = env!("CARGO_BIN_EXE_vsasim");
+    let out = d.path().join("o");
+    for (what, args) in [
+        (
+            "road --points <(…)",
+            format!(
+                "road roads/flat.toml --points <(printf 'x_m,y_m\\n1,0\\n') --out '{}'",
+                out.display()
+            ),
+        ),
+        (
+            "metrics comfort --input <(…)",
+            "metrics comfort --input <(printf 'time_s,a\\n0,1\\n') --column a --weighting wk"
+                .to_string(),
+        ),
+        (
+            "run <(…)",
+            format!(
+                "run <(cat scenarios/quarter_car_bump.toml) --out '{}'",
+                out.display()
+            ),
+        ),
+    ] {
+        let (o, _) = bounded_cmd(
+            Command::new("bash")
+                .arg("-c")
+                .arg(format!("exec '{exe}' {args}"))
+                .current_dir(root()),
+            what,
+            30,
+        );
+        let err = refused(&o, what);
+        assert!(
+            err.contains("/dev/fd/")
+                && err.contains("a FIFO")
+                && err.contains("<(…)")
+                && err.contains("write it to a file first"),
+            "{what}: {err}"
+        );
+    }
+    // A FIFO with a writer waiting on it: refused, and the writer released by the test.
+    let fifo = d.path().join("points.csv");
+    mkfifo(&fifo);
+    let writer = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || {
+            use std::io::Write;
+            if let Ok(mut f) = std::fs::OpenOptions::new().write(true).open(&fifo) {
+                let _ = f.write_all(b"x_m,y_m\n1,0\n");
+            }
+        })
+    };
+    let o = bounded(
+        &[
+            "road",
+            "roads/flat.toml",
+            "--points",
+            s(&fifo),
+            "--out",
+            s(&out),
+        ],
+        30,
+    );
+    let err = refused(&o, "a FIFO with a writer");
+    assert!(err.contains("points.csv") && err.contains("FIFO"), "{err}");
+    // Open the reading end so that the writer's open returns.
+    let mut r = std::fs::File::open(&fifo).unwrap();
+    let mut sink = Vec::new();
+    let _ = r.read_to_end(&mut sink);
+    writer.join().unwrap();
+}
+
+/// Issue 25, second round: an output write that fails (here under a file-size limit,
+/// which fails writes as a full disk does, root-free) names the file being written and the
+/// cause, wherever it fails: the time series streamed during the run (it said only "No
+/// space left on device"), a PNG (the encoder's error buried the cause), the metrics. The
+/// full-disk wording itself (ENOSPC naming the directory) is checked by `output`'s unit
+/// tests.
+#[test]
+fn a_failed_output_write_names_the_file_and_the_cause() {
+    let exe = env!("CARGO_BIN_EXE_vsasim");
+    // (file-size limit in 512-byte blocks, run length, the output that cannot be written)
+    for (blocks, duration, file) in [
+        (64, "3", "timeseries.csv"),
+        (250, "0.5", "damper_fv_fl.png"),
+    ] {
+        let out = tempfile::tempdir().unwrap();
+        let script = format!(
+            "ulimit -f {blocks}; trap '' XFSZ; exec '{exe}' run scenarios/quarter_car_bump.toml --set duration_s={duration} --out '{}'",
+            out.path().display()
+        );
+        let (o, _) = bounded_cmd(
+            Command::new("sh")
+                .arg("-c")
+                .arg(&script)
+                .current_dir(root()),
+            &format!("run with {file} beyond the limit"),
+            120,
+        );
+        let err = refused(&o, file);
+        let dest = out.path().join(file);
+        assert!(
+            err.contains(&format!("cannot write {}: File too large", dest.display()))
+                && err.contains("file-size limit")
+                && !err.contains("ImageError"),
+            "{file}: {err}"
+        );
+        assert!(!out.path().join("metrics.json").exists());
+    }
+}

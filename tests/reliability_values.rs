@@ -447,3 +447,403 @@ fn vague_errors_are_made_clear() {
         "{e}"
     );
 }
+
+// ---------------------------------------------------------------------------------------
+// Issue 25, second round: a rest state outside the strokes, `dyno sensitivity` of a damper
+// without VSA hydraulics, byte-order marks and invisible characters, errors that echo
+// unrelated files.
+
+/// A scenario of `quarter_car_bump`'s road and speed for the vehicle file `vehicle`.
+fn scenario_for(dir: &Path, vehicle: &Path) -> PathBuf {
+    let sc = dir.join("s.toml");
+    std::fs::write(
+        &sc,
+        format!(
+            "vehicle = {:?}\nroad = {:?}\nduration_s = 0.3\n[speed]\nkind = \"hold\"\nspeed_kph = 10.0\n",
+            vehicle,
+            root().join("roads/flat.toml")
+        ),
+    )
+    .unwrap();
+    sc
+}
+
+/// A spring preloaded with 100 kN drives the quarter car's wheel into its rebound stop:
+/// with the VSA's damping it comes to rest on the stop's elastomer (a note), with a weak
+/// linear damper it chatters at the stop's near-solid end and never comes to rest, its
+/// damper beyond the end of its travel. That run used to start anyway and "diverge" at
+/// its first step; it is refused with the corner, the damper, the position, the stroke
+/// and what to change, by `run` and `vehicle info` alike.
+#[test]
+fn a_vehicle_that_cannot_rest_inside_its_strokes_is_refused() {
+    let preload = |t: String| t.replace("spring_preload_n = 3641.5", "spring_preload_n = 100000.0");
+    let (d, v) = vehicles_with("quarter_car/vehicle.toml", |t| {
+        preload(t).replace("damper = \"vsa\"", "damper = \"linear:1000\"")
+    });
+    let vehicle = v.join("quarter_car/vehicle.toml");
+    let sc = scenario_for(d.path(), &vehicle);
+    for e in [
+        refused(&["run", s(&sc), "--out", s(&d.path().join("o"))]),
+        refused(&["vehicle", "info", s(&vehicle)]),
+    ] {
+        assert!(
+            e.contains("quarter_car/vehicle.toml")
+                && e.contains("corners.fl")
+                && e.contains("linear_1000")
+                && e.contains("rebound stop")
+                && e.contains("did not come to rest")
+                && e.contains("lower spring_preload_n"),
+            "{e}"
+        );
+    }
+    assert!(!d.path().join("o/metrics.json").exists());
+    // The VSA holds it on the rebound stop, clear of solid: a run, with a note.
+    let (d, v) = vehicles_with("quarter_car/vehicle.toml", preload);
+    let sc = scenario_for(d.path(), &v.join("quarter_car/vehicle.toml"));
+    let o = vsasim(&["run", s(&sc), "--out", s(&d.path().join("o"))]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("corner fl hangs on its rebound stop at rest"),
+        "{err}"
+    );
+    // The shipped vehicles rest inside their strokes and clear of their stops.
+    for v in ["quarter_car", "compact_sedan"] {
+        let o = vsasim(&["vehicle", "info", &format!("vehicles/{v}")]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success() && !err.contains("note:"), "{v}: {err}");
+    }
+}
+
+#[test]
+fn dyno_sensitivity_of_a_damper_without_vsa_hydraulics_says_which_it_takes() {
+    let d = tempfile::tempdir().unwrap();
+    let lin = d.path().join("lin.toml");
+    std::fs::write(&lin, "kind = \"linear\"\ncoefficient_n_s_m = 1000.0\n").unwrap();
+    let fv = d.path().join("fv.csv");
+    std::fs::write(&fv, "velocity_m_s,force_n\n-1,-900\n0,0\n1,1700\n").unwrap();
+    let sens = |damper: &str| {
+        refused(&[
+            "dyno",
+            "sensitivity",
+            damper,
+            "--groove-diameter-mm",
+            "3",
+            "--out",
+            s(&d.path().join("o")),
+        ])
+    };
+    for (damper, what) in [
+        ("linear:1000", "a linear damper"),
+        (s(&fv), "a force–velocity table"),
+        (s(&lin), "kind = \"linear\""),
+    ] {
+        let e = sens(damper);
+        assert!(
+            e.contains(&format!("dyno sensitivity {damper}"))
+                && e.contains(what)
+                && e.contains("hydraulic parameters")
+                && e.contains("vsa, passive_soft, passive_hard")
+                && e.contains("MODE:FILE.toml")
+                && !e.contains("Linear("),
+            "{damper}: {e}"
+        );
+    }
+    let e = sens("semi_active:skyhook");
+    assert!(e.contains("vsa_li2018.toml"), "{e}");
+    // The VSA itself runs.
+    let o = vsasim(&[
+        "dyno",
+        "sensitivity",
+        "passive_soft",
+        "--groove-diameter-mm",
+        "3",
+        "--out",
+        s(&d.path().join("ok")),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+const BOM: &[u8] = b"\xEF\xBB\xBF";
+
+/// Every text input read with a UTF-8 byte-order mark at its start (as Windows editors
+/// write them) loads as without one, and gives the same outputs: scenario, vehicle, URDF,
+/// tyre TOML and `.tir`, VSA file, road TOML, CSV road, OpenCRG, road points, F–V table,
+/// comfort CSV. (Decided once, in `input::read_bytes_limited`.)
+#[test]
+fn a_byte_order_mark_is_accepted_by_every_text_input() {
+    let d = tempfile::tempdir().unwrap();
+    for dir in ["vehicles", "roads", "scenarios"] {
+        copy_dir(&root().join(dir), &d.path().join(dir));
+    }
+    let t = d.path();
+    std::fs::write(
+        t.join("roads/csv.toml"),
+        "name = \"c\"\n[surface]\nkind = \"csv\"\nfile = \"p.csv\"\n",
+    )
+    .unwrap();
+    let mut csv = String::from("x_m,z_left_m,z_right_m\n");
+    for i in 0..50 {
+        csv += &format!("{i},{:.4},0\n", 0.01 * (f64::from(i) * 0.3).sin());
+    }
+    std::fs::write(t.join("roads/p.csv"), csv).unwrap();
+    std::fs::write(t.join("points.csv"), "x_m,y_m\n1,0\n2.5,0.5\n").unwrap();
+    std::fs::write(
+        t.join("fv.csv"),
+        "velocity_m_s,force_n\n-1,-900\n0,0\n1,1700\n",
+    )
+    .unwrap();
+    let mut acc = String::from("time_s,a\n");
+    for i in 0..2000 {
+        acc += &format!("{},{}\n", f64::from(i) * 1e-3, 0.1 * f64::from(i % 7));
+    }
+    std::fs::write(t.join("acc.csv"), acc).unwrap();
+    let vsa = format!("vsa:{}", s(&t.join("vehicles/dampers/vsa_li2018.toml")));
+    let commands: Vec<(&str, Vec<String>, &str)> = vec![
+        (
+            "run",
+            vec![
+                "run".into(),
+                s(&t.join("scenarios/quarter_car_bump.toml")).into(),
+                "--set".into(),
+                "duration_s=0.3".into(),
+                "--damper".into(),
+                vsa.clone(),
+            ],
+            "timeseries.csv",
+        ),
+        (
+            "vehicle info",
+            vec![
+                "vehicle".into(),
+                "info".into(),
+                s(&t.join("vehicles/compact_sedan")).into(),
+                "--json".into(),
+            ],
+            "",
+        ),
+        (
+            "tire curves",
+            vec![
+                "tire".into(),
+                "curves".into(),
+                s(&t.join("vehicles/tires/pacejka_205_60r15.tir")).into(),
+                "--loads-n".into(),
+                "4000".into(),
+                "--slip-angles-deg".into(),
+                "0,2,4".into(),
+                "--slip-ratios".into(),
+                "0,0.1".into(),
+            ],
+            "lateral.csv",
+        ),
+        (
+            "OpenCRG road",
+            vec![
+                "road".into(),
+                s(&t.join("roads/crg_example.toml")).into(),
+                "--length-m".into(),
+                "20".into(),
+            ],
+            "road.csv",
+        ),
+        (
+            "CSV road and points",
+            vec![
+                "road".into(),
+                s(&t.join("roads/csv.toml")).into(),
+                "--points".into(),
+                s(&t.join("points.csv")).into(),
+            ],
+            "heights.csv",
+        ),
+        (
+            "F–V table",
+            vec![
+                "dyno".into(),
+                "fv".into(),
+                s(&t.join("fv.csv")).into(),
+                "--mode".into(),
+                "hard".into(),
+            ],
+            "fv.csv",
+        ),
+        (
+            "comfort CSV",
+            vec![
+                "metrics".into(),
+                "comfort".into(),
+                "--input".into(),
+                s(&t.join("acc.csv")).into(),
+                "--column".into(),
+                "a".into(),
+                "--weighting".into(),
+                "wk".into(),
+                "--json".into(),
+            ],
+            "",
+        ),
+    ];
+    // Each command's output (its stdout, or the file it writes), without and with BOMs.
+    let outputs = |tag: &str| -> Vec<String> {
+        commands
+            .iter()
+            .map(|(what, args, file)| {
+                let out = t.join(format!("out_{tag}_{}", what.replace(' ', "_")));
+                let mut args: Vec<&str> = args.iter().map(String::as_str).collect();
+                let out_s = out.to_str().unwrap().to_string();
+                if !file.is_empty() {
+                    args.extend(["--out", &out_s]);
+                }
+                let o = vsasim(&args);
+                assert!(
+                    o.status.success(),
+                    "{what} ({tag}): {}",
+                    String::from_utf8_lossy(&o.stderr)
+                );
+                if file.is_empty() {
+                    // Paths in the JSON differ by nothing: the same tree.
+                    String::from_utf8(o.stdout).unwrap()
+                } else {
+                    std::fs::read_to_string(out.join(file)).unwrap()
+                }
+            })
+            .collect()
+    };
+    let plain = outputs("plain");
+    let mut with_bom = 0;
+    fn prepend_bom(dir: &Path, n: &mut usize) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                prepend_bom(&p, n);
+            } else if p.extension().is_some_and(|x| {
+                ["toml", "urdf", "tir", "crg", "csv"].contains(&x.to_str().unwrap())
+            }) {
+                let mut b = BOM.to_vec();
+                b.extend(std::fs::read(&p).unwrap());
+                std::fs::write(&p, b).unwrap();
+                *n += 1;
+            }
+        }
+    }
+    for dir in ["vehicles", "roads", "scenarios"] {
+        prepend_bom(&t.join(dir), &mut with_bom);
+    }
+    for f in ["points.csv", "fv.csv", "acc.csv"] {
+        let mut b = BOM.to_vec();
+        b.extend(std::fs::read(t.join(f)).unwrap());
+        std::fs::write(t.join(f), b).unwrap();
+    }
+    assert!(with_bom > 20, "{with_bom} files");
+    let bom = outputs("bom");
+    for (((what, _, _), a), b) in commands.iter().zip(&plain).zip(&bom) {
+        assert_eq!(a, b, "{what}: the output changed with a BOM");
+    }
+}
+
+/// An invisible character elsewhere than at a file's start (a BOM inside a number, a
+/// no-break space copied with the digits) is named with its code point and column, in a
+/// file or on the command line, instead of "not a number" showing nothing wrong.
+#[test]
+fn invisible_characters_are_named_with_their_column() {
+    let d = tempfile::tempdir().unwrap();
+    let points = d.path().join("points.csv");
+    std::fs::write(&points, "x_m,y_m\n1,0\n\u{feff}2,0\n").unwrap();
+    let e = refused(&[
+        "road",
+        "roads/flat.toml",
+        "--points",
+        s(&points),
+        "--out",
+        s(&d.path().join("o")),
+    ]);
+    assert!(
+        e.contains("line 3") && e.contains("U+FEFF") && e.contains("column 1"),
+        "{e}"
+    );
+    let csv = d.path().join("p.csv");
+    std::fs::write(
+        &csv,
+        "x_m,z_left_m,z_right_m\n0,0,0\n1,0\u{a0}.01,0\n2,0,0\n",
+    )
+    .unwrap();
+    let road = road_file(
+        d.path(),
+        "name = \"c\"\n[surface]\nkind = \"csv\"\nfile = \"p.csv\"\n",
+    );
+    let e = refused(&[
+        "road",
+        s(&road),
+        "--length-m",
+        "2",
+        "--out",
+        s(&d.path().join("o")),
+    ]);
+    assert!(
+        e.contains("z_left_m") && e.contains("U+00A0") && e.contains("no-break space"),
+        "{e}"
+    );
+    // A TOML number.
+    let sc = d.path().join("s.toml");
+    std::fs::write(
+        &sc,
+        std::fs::read_to_string(root().join("scenarios/quarter_car_bump.toml"))
+            .unwrap()
+            .replacen("duration_s = ", "duration_s = \u{200b}", 1),
+    )
+    .unwrap();
+    let e = refused(&["run", s(&sc), "--out", s(&d.path().join("o"))]);
+    assert!(
+        e.contains("U+200B") && e.contains("zero-width space"),
+        "{e}"
+    );
+    // A command-line value: refused before parsing, with the flag it belongs to.
+    let e = refused(&[
+        "road",
+        "roads/flat.toml",
+        "--length-m",
+        "\u{feff}10",
+        "--out",
+        s(&d.path().join("o")),
+    ]);
+    assert!(
+        e.contains("--length-m") && e.contains("U+FEFF") && e.contains("column 1"),
+        "{e}"
+    );
+}
+
+/// An error shows at most a bounded excerpt of its input, and none of a file that is
+/// clearly not what was asked for: a 400 kB single-line file, an unrelated text file given
+/// as a scenario, a binary, a 400 kB value of the wrong type.
+#[test]
+fn errors_never_echo_an_unrelated_file() {
+    let d = tempfile::tempdir().unwrap();
+    let run = |text: &[u8]| {
+        let p = d.path().join("s.toml");
+        std::fs::write(&p, text).unwrap();
+        refused(&["run", s(&p), "--out", s(&d.path().join("o"))])
+    };
+    let long = "a".repeat(400_000);
+    let e = run(format!("name = \"x\" {long}\n").as_bytes());
+    assert!(e.len() < 1000 && e.contains("line 1, column 12"), "{e}");
+    let e = run(format!("duration_s = \"{long}\"\n").as_bytes());
+    assert!(e.len() < 1000 && e.contains("duration_s"), "{e}");
+    // A password file given as a scenario: where and why, not its contents.
+    let e = run(b"root:x:0:0:root:/root:/bin/bash\nuser:x:1000:1000::/home/user:/bin/sh\n");
+    assert!(
+        e.contains("does not begin as TOML") && !e.contains("root:x") && !e.contains("/bin/"),
+        "{e}"
+    );
+    // A binary: said to be one, none of it shown.
+    let mut elf = b"\x7fELF\x02\x01\x01\0\0\0\0\0\0\0\0\0secret_symbol".to_vec();
+    elf.extend([0xffu8; 64]);
+    let e = run(&elf);
+    assert!(
+        e.contains("not a text file") && !e.contains("ELF") && !e.contains("secret"),
+        "{e}"
+    );
+    // Control characters in a shown line are written visibly, not sent to the terminal.
+    let e = run(b"a = 1\nb = \x1b[31m2\n");
+    assert!(!e.contains('\x1b') && e.contains("<U+001B>"), "{e}");
+}

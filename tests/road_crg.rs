@@ -505,8 +505,81 @@ fn file_references_load_the_named_file_under_the_including_blocks() {
     )
     .unwrap();
     let e = CrgRoad::load(&dir.join("e.crg")).unwrap_err().to_string();
-    assert!(e.contains("VSASIM_NO_SUCH_VAR"), "{e}");
+    assert!(
+        e.contains("environment variable `VSASIM_NO_SUCH_VAR` is not set"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Issue 25: a `$ROAD_CRG_FILE` name starting with `$NAME` (an environment variable, as
+/// some CRG tools write them). The C library ends the block at a `$` in the first column
+/// (`tagIsEndOfSection`) and replaces `$NAME` by the variable's value elsewhere
+/// (`decodeIncludeFile`): an indented name loads the file the variable leads to, one in
+/// the first column is refused with the file, the line, the name and why (it was reported
+/// as an "unknown block").
+#[test]
+fn an_include_name_starting_with_an_environment_variable_is_expanded_as_the_c_library_does() {
+    let d = tempfile::tempdir().unwrap();
+    let write = |name: &str, body: &str| {
+        std::fs::write(d.path().join(name), body).unwrap();
+        std::fs::write(
+            d.path().join(format!("{name}.toml")),
+            format!(
+                "name = \"r\"\n[surface]\nkind = \"crg\"\nfile = \"{name}\"\nmodifiers = \"none\"\n"
+            ),
+        )
+        .unwrap();
+    };
+    write(
+        "indented.crg",
+        "$ROAD_CRG_FILE\n $VSASIM_TEST_CRG_DIR/straight.crg ! through the variable\n$\n",
+    );
+    write(
+        "first_column.crg",
+        "$ROAD_CRG_FILE\n$VSASIM_TEST_CRG_DIR/straight.crg\n$\n",
+    );
+    write(
+        "direct.crg",
+        &format!("$ROAD_CRG_FILE\n {}\n$\n", data("straight.crg").display()),
+    );
+    let road = |name: &str| {
+        let out = d.path().join(format!("out_{name}"));
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_vsasim"))
+            .args([
+                "road",
+                d.path().join(format!("{name}.toml")).to_str().unwrap(),
+                "--length-m",
+                "20",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .env("VSASIM_TEST_CRG_DIR", data(""))
+            .output()
+            .unwrap();
+        (o, out.join("road.csv"))
+    };
+    let (o, via) = road("indented.crg");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The same road as straight.crg named by its path.
+    let (o, direct) = road("direct.crg");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (via, direct) = (
+        std::fs::read_to_string(via).unwrap(),
+        std::fs::read_to_string(direct).unwrap(),
+    );
+    assert!(via.lines().count() > 10 && via == direct);
+    let (o, _) = road("first_column.crg");
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && !e.contains("panicked"), "{e}");
+    assert!(
+        e.contains("first_column.crg")
+            && e.contains("line 2 $ROAD_CRG_FILE")
+            && e.contains("$VSASIM_TEST_CRG_DIR/straight.crg")
+            && e.contains("environment variable")
+            && e.contains("indent the line"),
+        "{e}"
+    );
 }
 
 #[test]

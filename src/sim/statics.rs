@@ -658,3 +658,99 @@ pub fn rig(
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod rest_tests {
+    use super::*;
+    use crate::vehicle::{CornerOutput, StepOutput};
+
+    fn quarter_car() -> (VehicleConfig, Vec<Arc<dyn Damper>>) {
+        let cfg = VehicleConfig::load(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("vehicles/quarter_car/vehicle.toml"),
+        )
+        .unwrap();
+        let dampers = build_dampers(&cfg, None, false).unwrap();
+        (cfg, dampers)
+    }
+
+    fn settled(
+        travel_m: f64,
+        piston_m: f64,
+        still: bool,
+        stop_force_n: f64,
+    ) -> super::super::Settled {
+        super::super::Settled {
+            last: StepOutput {
+                time_s: 2.0,
+                corners: vec![CornerOutput {
+                    suspension_travel_m: travel_m,
+                    damper_position_m: piston_m,
+                    suspension_velocity_m_s: if still { 0.0 } else { 0.3 },
+                    stop_force_n,
+                    ..CornerOutput::default()
+                }],
+            },
+            still,
+            time_s: 2.0,
+            ranges_m: vec![[
+                (travel_m - 0.01, travel_m + 0.01),
+                (piston_m - 0.01, piston_m + 0.01),
+            ]],
+        }
+    }
+
+    /// The quarter car's corner: bump stop solid at 58 mm of wheel travel, rebound stop at
+    /// 58 mm, the VSA's stroke ±60 mm about the groove centre (motion ratio 0.95).
+    #[test]
+    fn a_rest_state_past_a_stop_or_outside_the_stroke_is_refused() {
+        let (cfg, d) = quarter_car();
+        let (lo, hi) = d[0].travel_range_m().unwrap();
+        let mid = 0.5 * (lo + hi);
+        // At design: fine, no note.
+        let n = check_rest_state(&cfg, &d, &settled(0.0, mid, true, 0.0)).unwrap();
+        assert!(n.moving.is_empty() && n.on_stops.is_empty());
+        // On the bump stop's elastomer, clear of solid: a note, not a refusal.
+        let n = check_rest_state(&cfg, &d, &settled(0.045, mid - 0.043, true, 2500.0)).unwrap();
+        assert!(
+            n.on_stops[0].contains("rests on its jounce bumper"),
+            "{:?}",
+            n.on_stops
+        );
+        // Past the bump stop's solid point, still inside the stroke.
+        let e = check_rest_state(&cfg, &d, &settled(0.0585, mid - 0.0556, true, 2e5))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("corners.fl")
+                && e.contains("past solid")
+                && e.contains("spring_preload_n")
+                && e.contains("-60.0 to 60.0 mm"),
+            "{e}"
+        );
+        // Outside the stroke (a piston offset the stops let through would not, but a
+        // rest state is checked whatever got it there).
+        let e = check_rest_state(&cfg, &d, &settled(-0.02, hi + 0.001, true, 0.0))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("outside its stroke") && e.contains("lower spring_preload_n"),
+            "{e}"
+        );
+        // A settle that did not come to rest, bouncing inside its travel: a note.
+        let n = check_rest_state(&cfg, &d, &settled(0.0, mid, false, 0.0)).unwrap();
+        assert!(
+            n.moving[0].contains("did not come to rest"),
+            "{:?}",
+            n.moving
+        );
+        // One whose last 0.5 s went past the rebound stop's solid point: refused.
+        let e = check_rest_state(&cfg, &d, &settled(-0.052, mid + 0.045, false, -5e3))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("did not come to rest") && e.contains("rebound stop"),
+            "{e}"
+        );
+    }
+}

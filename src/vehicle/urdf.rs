@@ -220,7 +220,12 @@ impl UrdfModel {
         let robot = urdf_rs::read_from_string(&text).map_err(|e| {
             VehicleError::Input(InputError::Parse {
                 path: path.to_path_buf(),
-                message: e.to_string(),
+                // The XML parser's error does not show the text: an invisible character
+                // (in a number, say) is named.
+                message: match crate::input::invisible_in_text(&text) {
+                    Some(n) => format!("{e} (the file holds an {n})"),
+                    None => e.to_string(),
+                },
             })
         })?;
         let bad = |element: String, value: String, reason: &str| {
