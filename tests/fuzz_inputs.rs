@@ -2,10 +2,13 @@
 //! shipped file — scenario, road, vehicle TOML, URDF, damper TOML, tyre TOML, a road CSV
 //! and a damper F–V CSV — mutates it (a number replaced by NaN, ±inf, 0, a negative, a
 //! huge or a tiny value, or scaled by 1e±3/1e±6; a line deleted or doubled; the file cut
-//! short), loads it as the program does and, where it loads, runs a short simulation or
-//! evaluates it. Property: no panic, no hang (each case has a time limit), and either an
+//! short; an invisible character before a number; a byte-order mark at the start; a
+//! 100 kB line), loads it as the program does and, where it loads, runs a short simulation
+//! or evaluates it. Property: no panic, no hang (each case has a time limit), and either an
 //! error that names the file (or a divergence, with its time and signal) or finite,
-//! plausible output.
+//! plausible output. An error is bounded (it never echoes the 100 kB line) and names an
+//! inserted invisible character; a byte-order mark changes nothing; a run starts from a
+//! rest state inside its strokes.
 //!
 //! Cases per file kind: `VSASIM_FUZZ_CASES` (default 48). The seed is fixed (CI is
 //! reproducible); `VSASIM_FUZZ_SEED=N` draws other cases, `VSASIM_FUZZ_SEED=random` new
@@ -22,7 +25,8 @@ use proptest::test_runner::{Config, RngSeed, TestCaseError, TestRunner};
 use vsasim::damper::{DamperSpec, load_damper};
 use vsasim::road::load_road;
 use vsasim::sim::report::run_metrics;
-use vsasim::sim::{RunSetup, Scenario, run};
+use vsasim::sim::{Observer, RunSetup, Sample, Scenario, run};
+use vsasim::vehicle::VehicleWorld;
 
 mod common;
 
@@ -39,19 +43,34 @@ enum Mutation {
     DuplicateLine(usize),
     /// Keep only this fraction (per mille) of the bytes.
     Truncate(u16),
+    /// This invisible character put before the k-th number.
+    Invisible(usize, char),
+    /// A UTF-8 byte-order mark at the start (as Windows editors write): must change
+    /// nothing.
+    Bom,
+    /// A line of 100,000 characters inserted before line k: no error may echo it.
+    LongLine(usize),
 }
+
+/// Longest error a case may give, bytes (a 100 kB line inserted must not be echoed).
+const MAX_ERROR_BYTES: usize = 8000;
 
 fn mutation() -> impl Strategy<Value = Mutation> {
     let values = prop::sample::select(vec![
         "nan", "NaN", "inf", "-inf", "0", "0.0", "-1", "-0.5", "1e300", "-1e300", "1e-300", "1e9",
-        "-1e9", "1e-9", "12345678", "2",
+        "-1e9", "1e-9", "12345678", "2", "99999",
     ]);
+    // A byte-order mark out of place, zero-width space, no-break space, word joiner.
+    let invisible = prop::sample::select(vec!['\u{feff}', '\u{200b}', '\u{a0}', '\u{2060}']);
     prop_oneof![
         6 => (any::<usize>(), values).prop_map(|(k, v)| Mutation::Number(k, v.to_string())),
         3 => (any::<usize>(), prop::sample::select(vec![-6, -3, 3, 6])).prop_map(|(k, e)| Mutation::Scale(k, e)),
         1 => any::<usize>().prop_map(Mutation::DeleteLine),
         1 => any::<usize>().prop_map(Mutation::DuplicateLine),
         1 => (0u16..1000).prop_map(Mutation::Truncate),
+        1 => (any::<usize>(), invisible).prop_map(|(k, c)| Mutation::Invisible(k, c)),
+        1 => Just(Mutation::Bom),
+        1 => any::<usize>().prop_map(Mutation::LongLine),
     ]
 }
 
@@ -141,6 +160,21 @@ fn apply(text: &str, m: &Mutation) -> String {
                 end -= 1;
             }
             text[..end].to_string()
+        }
+        Mutation::Invisible(k, c) => {
+            let n = numbers(text);
+            if n.is_empty() {
+                return text.to_string();
+            }
+            let (a, _) = n[k % n.len()];
+            format!("{}{c}{}", &text[..a], &text[a..])
+        }
+        Mutation::Bom => format!("\u{feff}{text}"),
+        Mutation::LongLine(k) => {
+            let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+            let k = k % (lines.len() + 1);
+            lines.insert(k, "x".repeat(100_000));
+            lines.join("\n") + "\n"
         }
     }
 }
@@ -318,9 +352,25 @@ fn fuzz(rel: &'static str, action: fn(&Path) -> Result<Option<serde_json::Value>
         let text = apply(&original, &m);
         std::fs::write(tree.path(rel), &text).unwrap();
         let root2 = root.clone();
+        let m2 = m.clone();
         let outcome = bounded(format!("{rel} with {m:?}"), move || match action(&root2) {
             Ok(Some(metrics)) => plausible(&metrics).map(|_| ()),
             Ok(None) => Ok(()),
+            Err(e) if matches!(m2, Mutation::Bom) => Err(format!(
+                "a byte-order mark at the start made the file fail: {e}"
+            )),
+            Err(e) if e.len() > MAX_ERROR_BYTES => Err(format!(
+                "an error of {} bytes (echoing the input?): {}…",
+                e.len(),
+                &e[..e.floor_char_boundary(600)]
+            )),
+            Err(e)
+                if matches!(m2, Mutation::Invisible(..))
+                    && clear(&e, &root2)
+                    && !e.contains("U+") =>
+            {
+                Err(format!("the invisible character is not named: {e}"))
+            }
             Err(e) if clear(&e, &root2) => Err(String::new()),
             Err(e) => Err(format!("unclear error: {e}")),
         })?;
@@ -356,10 +406,54 @@ fn short_run(root: &Path, scenario: &str) -> Result<Option<serde_json::Value>, S
     metrics_of(sc)
 }
 
-/// Run `sc` with its own damper and return its metrics.
+/// The first step of a run: each corner's wheel travel and damper piston position, m.
+#[derive(Default)]
+struct FirstStep(Option<Vec<(f64, f64)>>);
+
+impl Observer for FirstStep {
+    fn observe_step(&mut self, s: &Sample, _w: &VehicleWorld) -> anyhow::Result<()> {
+        if self.0.is_none() {
+            self.0 = Some(
+                s.corners
+                    .iter()
+                    .map(|c| (c.suspension_travel_m, c.damper_position_m))
+                    .collect(),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Run `sc` with its own damper and return its metrics. The run must start from a rest
+/// state a vehicle can be in (issue 25): every wheel inside its stops' solid points and
+/// every piston inside its damper's stroke (1 mm allowed for the first step's motion).
 fn metrics_of(sc: Scenario) -> Result<Option<serde_json::Value>, String> {
     let setup = RunSetup::load(sc, None).map_err(|e| format!("{e:#}"))?;
-    let r = run(&setup, &mut [], false).map_err(|e| format!("{e:#}"))?;
+    let mut first = FirstStep::default();
+    let r = run(&setup, &mut [&mut first], false).map_err(|e| format!("{e:#}"))?;
+    for ((c, d), (travel, piston)) in setup
+        .vehicle
+        .corners
+        .iter()
+        .zip(&setup.dampers)
+        .zip(first.0.unwrap_or_default())
+    {
+        let (bump, rebound) = (c.stops.bump.solid_m(), c.stops.rebound.solid_m());
+        let stroke = d.travel_range_m();
+        if travel > bump + 1e-3
+            || travel < -rebound - 1e-3
+            || stroke.is_some_and(|(lo, hi)| piston < lo - 1e-3 || piston > hi + 1e-3)
+        {
+            return Err(format!(
+                "the run started from an impossible rest: corner {} at {:.1} mm of wheel travel (stops solid at -{:.1} and {:.1} mm), piston at {:.1} mm (stroke {stroke:?})",
+                c.id.as_str(),
+                travel * 1e3,
+                rebound * 1e3,
+                bump * 1e3,
+                piston * 1e3
+            ));
+        }
+    }
     Ok(Some(run_metrics(&setup, &r)))
 }
 
