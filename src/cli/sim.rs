@@ -111,11 +111,13 @@ pub const RUN_OUTPUT_PREFIXES: [&str; 1] = ["damper_fv_"];
 
 pub fn run_cmd(a: &RunArgs) -> anyhow::Result<()> {
     let mut scenario = Scenario::load(&a.scenario, &a.set)?;
+    // Read once, for the flag's check and the run.
+    let vehicle = VehicleConfig::load(&scenario.vehicle)?;
     if let Some(case) = &a.load_case {
-        super::check_load_case_flag(&scenario.vehicle, case)?;
+        super::check_load_case_flag(&vehicle, case)?;
         scenario.load_case = Some(case.clone());
     }
-    let setup = RunSetup::load(scenario, a.damper.as_deref())?;
+    let setup = RunSetup::with_vehicle(scenario, &vehicle, None, a.damper.as_deref())?;
     let record_every = a
         .telemetry
         .every(setup.scenario.dt_s, setup.scenario.duration_s)?;
@@ -377,7 +379,13 @@ fn road_points(a: &RoadArgs, points: &std::path::Path) -> anyhow::Result<()> {
         cols.iter().position(|c| *c == name).ok_or_else(|| {
             bad(
                 1,
-                format!("no column `{name}` in the header `{header}` (expected x_m,y_m)"),
+                format!(
+                    "no column `{name}` in the header `{}` (expected x_m,y_m){}",
+                    crate::input::shown(header),
+                    crate::input::invisible_note(header)
+                        .map(|n| format!("; the header holds an {n}"))
+                        .unwrap_or_default()
+                ),
             )
         })
     };
@@ -401,7 +409,14 @@ fn road_points(a: &RoadArgs, points: &std::path::Path) -> anyhow::Result<()> {
                     i + 1,
                     format!("{name} = {v}: a position must be finite and within 10,000 km"),
                 )),
-                Err(_) => Err(bad(i + 1, format!("{name} = `{}`: not a number", f[k]))),
+                Err(_) => Err(bad(
+                    i + 1,
+                    format!(
+                        "{name} = `{}`: {}",
+                        crate::input::shown(f[k]),
+                        crate::input::not_a_number(f[k], "not a number")
+                    ),
+                )),
             }
         };
         let (x, y) = (num(ix, "x_m")?, num(iy, "y_m")?);

@@ -189,10 +189,18 @@ pub fn build_damper(
     };
     Ok(match spec {
         DamperSpec::Vsa { .. } if !exact => Arc::new(TabulatedVsa::new(spec.load_vsa(t0)?, grid)),
-        DamperSpec::File(p)
-            if !exact && p.extension().is_some_and(|e| e == "toml") && is_vsa_file(p) =>
-        {
-            Arc::new(TabulatedVsa::new(spec.load_vsa(t0)?, grid))
+        DamperSpec::File(p) if p.extension().is_some_and(|e| e == "toml") => {
+            // Read once: its kind decides how the same text is loaded.
+            let text = crate::input::read_text(p)?;
+            if !exact && crate::damper::damper_file_kind(&text, p)? == "vsa" {
+                let params = crate::damper::parse_vsa_params(&text, p)?;
+                Arc::new(TabulatedVsa::new(
+                    crate::damper::VsaDamper::new(params, BypassMode::PositionSensitive, t0),
+                    grid,
+                ))
+            } else {
+                Arc::from(crate::damper::parse_damper_file(&text, p, t0)?)
+            }
         }
         DamperSpec::SemiActive { .. } => {
             let (ctl, d) = spec.load_semi_active(t0)?;
@@ -209,14 +217,6 @@ pub fn build_damper(
         }
         _ => Arc::from(load_damper(spec, t0)?),
     })
-}
-
-fn is_vsa_file(p: &Path) -> bool {
-    crate::input::read_text(p)
-        .ok()
-        .and_then(|t| toml::from_str::<toml::Table>(&t).ok())
-        .and_then(|t| t.get("kind").and_then(|k| k.as_str().map(|s| s == "vsa")))
-        .unwrap_or(false)
 }
 
 /// Short name of a damper spec for reports.
@@ -250,11 +250,28 @@ pub fn damper_label(spec: &DamperSpec) -> String {
 impl RunSetup {
     /// Load a scenario's vehicle, dampers (or `damper_override`) and road.
     pub fn load(scenario: Scenario, damper_override: Option<&str>) -> anyhow::Result<Self> {
+        let vehicle = VehicleConfig::load(&scenario.vehicle)?;
+        Self::with_vehicle(scenario, &vehicle, None, damper_override)
+    }
+
+    /// [`RunSetup::load`] with the scenario's vehicle (and road, if given) already loaded,
+    /// so that several runs of one command (a comparison's dampers, a convergence study's
+    /// steps) read each file once and share what they read. `vehicle` is the file the
+    /// scenario names, before its load case (applied here).
+    pub fn with_vehicle(
+        scenario: Scenario,
+        vehicle: &VehicleConfig,
+        road: Option<&RoadModel>,
+        damper_override: Option<&str>,
+    ) -> anyhow::Result<Self> {
         // The road first: the part the car stands on is synthesised on another thread
-        // while the vehicle and its dampers are built.
-        let road = load_road(&scenario.road)?;
+        // while the dampers are built.
+        let road = match road {
+            Some(r) => r.clone(),
+            None => load_road(&scenario.road)?,
+        };
         road.prefetch(-START_REACH_M, START_REACH_M);
-        let mut vehicle = VehicleConfig::load(&scenario.vehicle)?;
+        let mut vehicle = vehicle.clone();
         if let Some(case) = &scenario.load_case {
             vehicle = vehicle.with_load_case(case)?;
         }
@@ -480,12 +497,26 @@ pub struct Run {
 /// time aside).
 pub const SETTLE_RELAXATION_RATE_1_S: f64 = 10.0;
 
+/// How a settle ended ([`settle_until_still`]).
+pub struct Settled {
+    /// The last step's output.
+    pub last: crate::vehicle::StepOutput,
+    /// Whether every wheel's travel rate stayed below the threshold for the last 0.5 s.
+    pub still: bool,
+    /// Settled time, s.
+    pub time_s: f64,
+    /// Per corner, the range of wheel travel (bump +) and of the damper's piston position
+    /// over the settle's last 0.5 s, m: `[(travel min, max), (piston min, max)]`.
+    pub ranges_m: Vec<[(f64, f64); 2]>,
+}
+
 /// Settle `world` at standstill on `road`, wheels unbraked, tyres on floating pads, the
 /// chassis held from moving across the ground or yawing (the car stays where it was put,
 /// as on a rig) and every velocity relaxed (see [`VehicleWorld::set_settle_hold`]): at
 /// least `min_s`, then on until every wheel's travel rate has stayed below 0.05 mm/s for
-/// 0.5 s (at most 30 s more). Returns the last step's output; the hold and the pads are
-/// released.
+/// 0.5 s (at most 30 s more). Returns the last step's output, whether the wheels came to
+/// rest, and where they moved in the last 0.5 s (for [`statics::check_rest_state`]); the
+/// hold and the pads are released.
 ///
 /// Held, the car finds its free equilibrium at its start; unheld on an uneven road, its
 /// free-rolling wheels let it roll to the bottom of the local dip and oscillate there
@@ -494,7 +525,7 @@ pub(crate) fn settle_until_still(
     world: &mut VehicleWorld,
     road: &dyn Road,
     min_s: f64,
-) -> Result<crate::vehicle::StepOutput, VehicleError> {
+) -> Result<Settled, VehicleError> {
     let dt = world.world.integration_parameters.dt;
     // A braked wheel's patch cannot move along the road, and gripping tyres resist the
     // track change: with anti-dive/anti-squat geometry or a roll centre above the ground
@@ -505,8 +536,12 @@ pub(crate) fn settle_until_still(
     world.set_settle_hold(true, SETTLE_RELAXATION_RATE_1_S);
     let min_steps = (min_s / dt).round() as usize;
     let max_steps = min_steps.max(1) + (30.0 / dt).round() as usize;
+    let window = ((0.5 / dt).round() as usize).max(1);
     let mut quiet = 0usize;
     let mut last = None;
+    // (travel, piston) of each corner over the last `window` steps.
+    let mut recent: std::collections::VecDeque<Vec<(f64, f64)>> =
+        std::collections::VecDeque::with_capacity(window + 1);
     for i in 0..max_steps {
         let o = world.step(
             Ground::Road {
@@ -528,6 +563,15 @@ pub(crate) fn settle_until_still(
             .iter()
             .all(|c| c.suspension_velocity_m_s.abs() < 5e-5);
         quiet = if still { quiet + 1 } else { 0 };
+        recent.push_back(
+            o.corners
+                .iter()
+                .map(|c| (c.suspension_travel_m, c.damper_position_m))
+                .collect(),
+        );
+        if recent.len() > window {
+            recent.pop_front();
+        }
         last = Some(o);
         if i + 1 >= min_steps && quiet as f64 * dt >= 0.5 {
             break;
@@ -535,7 +579,25 @@ pub(crate) fn settle_until_still(
     }
     world.set_settle_hold(false, 0.0);
     world.set_floating_pads(false);
-    Ok(last.expect("at least one settling step"))
+    let last = last.expect("at least one settling step");
+    let ranges_m = (0..last.corners.len())
+        .map(|k| {
+            let span = |f: fn(&(f64, f64)) -> f64| {
+                recent
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                        (lo.min(f(&r[k])), hi.max(f(&r[k])))
+                    })
+            };
+            [span(|r| r.0), span(|r| r.1)]
+        })
+        .collect();
+    Ok(Settled {
+        still: quiet as f64 * dt >= 0.5,
+        time_s: last.time_s,
+        last,
+        ranges_m,
+    })
 }
 
 /// Front and rear axle x in the chassis frame, m.
@@ -579,7 +641,10 @@ impl Run {
         // The car settles where it was put, at its free ride height (see
         // `settle_until_still`): one that set off still bouncing would turn the
         // anti-geometry's fore-aft patch motion into a tyre-force pulse.
-        settle_until_still(&mut world, &setup.road, s.settle_s)?;
+        let rest = settle_until_still(&mut world, &setup.road, s.settle_s)?;
+        for note in statics::check_rest_state(v, &setup.dampers, &rest)?.all() {
+            eprintln!("note: {} with {}: {note}", s.name, setup.damper_name);
+        }
         world.set_damper_heat(s.damper_heat);
         world.set_contact_mode(s.tire_contact);
         if s.ideal_sensors {
@@ -1220,7 +1285,8 @@ pub fn row_into(s: &Sample, r: &mut Vec<f64>) {
 /// Writes the time series CSV at a decimated rate, under a temporary name until
 /// [`CsvObserver::commit`] (see [`crate::output`]).
 pub struct CsvObserver {
-    writer: std::io::BufWriter<std::fs::File>,
+    /// Every write error names the file ([`crate::output::NamedWriter`]).
+    writer: std::io::BufWriter<crate::output::NamedWriter<std::fs::File>>,
     staged: crate::output::Staged,
     every: usize,
     count: usize,
@@ -1234,9 +1300,12 @@ impl CsvObserver {
     pub fn new(path: &Path, rate_hz: f64, dt_s: f64) -> anyhow::Result<Self> {
         let staged = crate::output::Staged::new(path);
         let file = std::fs::File::create(staged.tmp_path())
-            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+            .map_err(|e| crate::output::write_error(path, &e.into()))?;
         Ok(Self {
-            writer: std::io::BufWriter::with_capacity(1 << 16, file),
+            writer: std::io::BufWriter::with_capacity(
+                1 << 16,
+                crate::output::NamedWriter::new(file, path),
+            ),
             staged,
             every: decimation(rate_hz, dt_s)
                 .map_err(|why| anyhow::anyhow!("time series at {rate_hz} Hz: {why}"))?,
@@ -1248,18 +1317,12 @@ impl CsvObserver {
 
     /// Flush and move the finished file into place.
     pub fn commit(mut self) -> anyhow::Result<()> {
-        let dest = self.staged.dest().to_path_buf();
-        self.writer
-            .flush()
-            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", dest.display()))?;
+        // The writer's errors name the file already.
+        self.writer.flush()?;
         let Self { writer, staged, .. } = self;
         // A rename, not an fsync: the file is complete when it appears (an interrupted
         // command leaves only the temporary), at no cost to the run.
-        drop(
-            writer
-                .into_inner()
-                .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", dest.display()))?,
-        );
+        drop(writer.into_inner().map_err(|e| e.into_error())?);
         staged.commit()
     }
 }
