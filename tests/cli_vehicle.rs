@@ -84,6 +84,9 @@ fn wheels_stay_above_the_road_over_bumps_and_potholes() {
                 "road=../roads/pothole.toml".to_string(),
                 "speed.speed_kph=40".to_string(),
                 "duration_s=4".to_string(),
+                // The pothole scenario's step: its enveloping contact diverges at the
+                // speed bump's 1.25 ms (docs/vehicle_model.md, "The step size").
+                "dt_s=0.001".to_string(),
             ],
         ),
     ];
