@@ -124,8 +124,8 @@ pub fn read_bytes_limited(path: &std::path::Path, limit: u64) -> Result<Vec<u8>,
 /// Open an input file for streaming, e.g. a CSV read row by row: the checks of
 /// [`read_bytes_limited`], and a reader that fails (an I/O error naming the limit) once
 /// more than `limit` bytes are read, or a line is longer than [`MAX_INPUT_LINE_BYTES`]
-/// (so that a row reader's buffer stays bounded too).
-/// A leading UTF-8 byte-order mark is skipped, as [`read_bytes_limited`] drops it.
+/// (so that a row reader's buffer stays bounded too). A leading UTF-8 byte-order mark is
+/// skipped, as [`read_bytes_limited`] drops it.
 pub fn open_stream(path: &std::path::Path, limit: u64) -> Result<BoundedReader, InputError> {
     use std::io::{Read, Seek};
     let mut inner = open_regular(path, limit)?;

@@ -1199,8 +1199,14 @@ fn resolve_includes(
     }
     let target =
         include_path(&name, path).map_err(|reason| e.invalid(at.clone(), &name, &reason))?;
+    // A name through an environment variable is shown with what it expanded to.
+    let shown = if name.contains('$') {
+        format!("{name} (expanded: {})", target.display())
+    } else {
+        target.display().to_string()
+    };
     let bytes = crate::input::read_bytes_limited(&target, MAX_FILE_BYTES)
-        .map_err(|err| e.invalid(at.clone(), target.display(), &err.to_string()))?;
+        .map_err(|err| e.invalid(at.clone(), &shown, &err.to_string()))?;
     let mut inner = parse_header(&bytes, &Err_ { path: &target })?;
     let (mut h, data, data_path) = match inner.include.take() {
         Some(next) => resolve_includes(inner, next, &target, depth + 1)?,
