@@ -41,6 +41,10 @@ pub struct LayoutSpec {
     /// The driven paths' extent (x min, x max, y min, y max), m, once the runs are over:
     /// the top-down view is framed on it.
     pub path_bounds_m: Option<[f64; 4]>,
+    /// A handling manoeuvre on a flat road (a steering program or a path to follow, no
+    /// road input): the overview leads with yaw rate and lateral acceleration instead of
+    /// the seat's vertical acceleration, which is ~0 there.
+    pub flat_handling: bool,
     /// What each run records (hydraulic damper, semi-active), in run order.
     pub kinds: Vec<super::RunKind>,
     /// Value ranges of the series over the runs (empty before the runs: the viewer then
@@ -123,6 +127,11 @@ pub fn camera_target(spec: &LayoutSpec) -> (String, [[f32; 3]; 2]) {
     )
 }
 
+/// The query of every run's entity of plotted quantity `path`.
+fn plots_query(path: &str) -> String {
+    format!("+ plots/{path}/**")
+}
+
 /// A time-series view of signal `signal` (of corner `corner`, for a per-corner group),
 /// for every run that records it.
 fn plot(spec: &LayoutSpec, title: String, signal: &str, corner: usize) -> View {
@@ -141,25 +150,35 @@ fn plot_with(
     let path = g.path;
     let series = g.index(signal, corner, spec.corners.len());
     let n = g.series(spec.corners.len());
-    let mut v = View::new("TimeSeries", title, format!("plots/{path}"));
+    // No origin (a time-series view draws no frames): its contents name the quantity's
+    // entities in full, one blueprint component less per plot (~0.7 kB of a recording).
+    let mut v = View::new("TimeSeries", title, "").contents(vec![plots_query(path)]);
     if let Some(r) = axis_range(spec, g, series, extra) {
         v = v.property("ScalarAxis", &bp::ScalarAxis::new().with_range(r));
     }
-    v = v.property(
-        "PlotLegend",
-        &bp::PlotLegend::new()
-            .with_corner(bpc::Corner2D::RightTop)
-            .with_visible(true),
-    );
-    // A long run's fast signals open on a trailing window; the slow ones show it whole.
-    if spec.duration_s > LONG_RUN_S && g.rate == super::Rate::Full {
-        let ns = |s: f64| datatypes::TimeInt((s * 1e9) as i64);
+    // The legend: the viewer's own (shown, bottom right). Setting it costs a blueprint
+    // entity per plot, ~2 kB of a recording each (130 kB of a single run's 4.8 MB).
+    // A long run's fast signals open on a trailing window; the slow ones show it whole
+    // (said explicitly: the viewer's own window is a minute around the time cursor).
+    let ns = |s: f64| datatypes::TimeInt((s * 1e9) as i64);
+    let window = if g.rate == super::Rate::Slow {
+        Some((
+            datatypes::TimeRangeBoundary::Infinite,
+            datatypes::TimeRangeBoundary::Infinite,
+        ))
+    } else if spec.duration_s > LONG_RUN_S {
+        Some((
+            datatypes::TimeRangeBoundary::CursorRelative(ns(-WINDOW_S)),
+            datatypes::TimeRangeBoundary::CursorRelative(ns(0.0)),
+        ))
+    } else {
+        None
+    };
+    if let Some((start, end)) = window {
         v = v.property(
             "TimeAxis",
-            &bp::TimeAxis::new().with_view_range(bpc::TimeRange(datatypes::TimeRange {
-                start: datatypes::TimeRangeBoundary::CursorRelative(ns(-WINDOW_S)),
-                end: datatypes::TimeRangeBoundary::CursorRelative(ns(0.0)),
-            })),
+            &bp::TimeAxis::new()
+                .with_view_range(bpc::TimeRange(datatypes::TimeRange { start, end })),
         );
     }
     for (i, run) in spec.runs.iter().enumerate() {
@@ -178,15 +197,10 @@ fn plot_with(
         let names = (0..n).map(|k| if k == series { label.as_str() } else { "" });
         v = v.override_entity(
             plot_entity(path, run),
-            rerun::blueprint::VisualizableArchetype::visualizer(
-                &rerun::SeriesLines::new()
-                    .with_colors(colors)
-                    .with_names(names)
-                    // Runs of different widths (the first narrowest), so that a run drawn
-                    // over a nearly identical one (the VSA and passive_soft inside the
-                    // grooves) leaves the other visible at its edges.
-                    .with_widths(std::iter::repeat_n(1.0 + 0.75 * i as f32, n)),
-            ),
+            // The run's line width is its entity's own (`super::run_line_width`).
+            &rerun::SeriesLines::new()
+                .with_colors(colors)
+                .with_names(names),
         );
     }
     v
@@ -205,26 +219,79 @@ fn piston(spec: &LayoutSpec, k: usize) -> View {
     if let Some(g) = &spec.groove_run {
         let e = plot_entity("groove_span_mm", g);
         v = v
-            .contents(vec!["$origin/**".into(), format!("+ {e}")])
+            .contents(vec![
+                plots_query(group_of("position_mm").path),
+                format!("+ {e}"),
+            ])
             .override_entity(
                 e,
-                rerun::blueprint::VisualizableArchetype::visualizer(
-                    &rerun::SeriesLines::new()
-                        .with_colors((0..2 * spec.corners.len()).map(|i| {
-                            if i / 2 == k {
-                                rerun::Color::from_rgb(170, 170, 170)
-                            } else {
-                                rerun::Color::from_unmultiplied_rgba(0, 0, 0, 0)
-                            }
-                        }))
-                        .with_names(
-                            (0..2 * spec.corners.len())
-                                .map(|i| if i / 2 == k { "groove span" } else { "" }),
-                        ),
-                ),
+                &rerun::SeriesLines::new()
+                    .with_colors((0..2 * spec.corners.len()).map(|i| {
+                        if i / 2 == k {
+                            rerun::Color::from_rgb(170, 170, 170)
+                        } else {
+                            rerun::Color::from_unmultiplied_rgba(0, 0, 0, 0)
+                        }
+                    }))
+                    .with_names(
+                        (0..2 * spec.corners.len())
+                            .map(|i| if i / 2 == k { "groove span" } else { "" }),
+                    ),
             );
     }
     v
+}
+
+/// The overview tab's plots (two columns), of corner `first`: a ride or obstacle run's
+/// seat vertical acceleration, roll, piston position and tyre load; a handling manoeuvre on
+/// a flat road ([`LayoutSpec::flat_handling`]: the seat's vertical acceleration is ~0
+/// there) leads with the steering-wheel angle, yaw rate, lateral acceleration and
+/// sideslip, then the piston and the roll that drives it. A thermal run (≥
+/// [`THERMAL_RUN_S`]) shows its oil temperature in place of the roll.
+fn overview(spec: &LayoutSpec, first: usize) -> Vec<View> {
+    let c = &spec.corners[first];
+    let roll_or_oil = if spec.duration_s >= THERMAL_RUN_S {
+        plot(
+            spec,
+            format!("{c} oil temperature, whole run [°C]"),
+            "oil_temp_c",
+            first,
+        )
+    } else {
+        plot(spec, "roll angle [deg]".into(), "roll_deg", 0)
+    };
+    if spec.flat_handling {
+        vec![
+            plot(
+                spec,
+                "steering-wheel angle [deg]".into(),
+                "steering_wheel_deg",
+                0,
+            ),
+            plot(spec, "yaw rate [deg/s]".into(), "yaw_rate_deg_s", 0),
+            plot(
+                spec,
+                "lateral acceleration (body) [m/s²]".into(),
+                "ay_m_s2",
+                0,
+            ),
+            plot(spec, "sideslip angle [deg]".into(), "sideslip_deg", 0),
+            piston(spec, first),
+            roll_or_oil,
+        ]
+    } else {
+        vec![
+            plot(
+                spec,
+                "seat vertical acceleration [m/s²]".into(),
+                "seat_az_m_s2",
+                0,
+            ),
+            roll_or_oil,
+            piston(spec, first),
+            plot(spec, format!("{c} tyre load Fz [N]"), "fz_n", first),
+        ]
+    }
 }
 
 fn grid(views: Vec<View>, columns: u32) -> Container {
@@ -240,38 +307,7 @@ pub fn layout(spec: &LayoutSpec) -> Node {
     let rear = if spec.corners.len() >= 4 { 2 } else { 0 };
     let corner = |k: usize| spec.corners[k].clone();
     let mut tabs: Vec<Node> = Vec::new();
-    tabs.push(
-        grid(
-            vec![
-                plot(
-                    spec,
-                    "seat vertical acceleration [m/s²]".into(),
-                    "seat_az_m_s2",
-                    0,
-                ),
-                if spec.duration_s >= THERMAL_RUN_S {
-                    plot(
-                        spec,
-                        format!("{} oil temperature, whole run [°C]", corner(first)),
-                        "oil_temp_c",
-                        first,
-                    )
-                } else {
-                    plot(spec, "roll angle [deg]".into(), "roll_deg", 0)
-                },
-                piston(spec, first),
-                plot(
-                    spec,
-                    format!("{} tyre load Fz [N]", corner(first)),
-                    "fz_n",
-                    first,
-                ),
-            ],
-            2,
-        )
-        .named("overview")
-        .into(),
-    );
+    tabs.push(grid(overview(spec, first), 2).named("overview").into());
     if spec.corners.len() > 1 {
         for k in 0..spec.corners.len() {
             let c = corner(k);
@@ -408,9 +444,16 @@ pub fn layout(spec: &LayoutSpec) -> Node {
         .with_look_target([2.0, y, 0.3])
         .with_eye_up([0.0, 0.0, 1.0])
         .with_tracking_entity(camera_target(spec).0);
-    let view3d = View::new("3D", "vehicle (camera follows the car)", "/")
-        .contents(vec!["+ runs/**".into()])
-        .property("EyeControls3D", &eye);
+    let view3d = View::new(
+        "3D",
+        format!(
+            "vehicle (camera follows the car) · {} (white; magenta: in the road plane)",
+            super::ARROW_SCALE_LABEL
+        ),
+        "/",
+    )
+    .contents(vec!["+ runs/**".into()])
+    .property("EyeControls3D", &eye);
     let summary = View::new(
         "TextDocument",
         if spec.runs.len() > 1 {
@@ -468,6 +511,7 @@ mod tests {
             vehicle_half_m: [2.2, 0.9, 0.3],
             overview_corner: 0,
             path_bounds_m: None,
+            flat_handling: false,
             kinds: vec![
                 super::super::RunKind {
                     hydraulic: true,
@@ -506,6 +550,65 @@ mod tests {
         let mut sa = spec(&["fl", "fr", "rl", "rr"], &["semi_active_skyhook"]);
         sa.kinds[0].semi_active = true;
         assert_eq!(count(&layout(&sa), "TimeSeries"), 68 + 12);
+    }
+
+    /// Issue 24: a handling manoeuvre on a flat road has no ride to show (its seat's
+    /// vertical acceleration is ~0); its overview leads with the handling signals.
+    #[test]
+    fn a_flat_road_manoeuvres_overview_leads_with_handling() {
+        let mut s = spec(&["fl", "fr", "rl", "rr"], &["vsa", "passive_soft"]);
+        let shown = |s: &LayoutSpec| -> Vec<(String, String)> {
+            overview(s, 0)
+                .iter()
+                .map(|v| (v.name().to_string(), v.queries()[0].clone()))
+                .collect()
+        };
+        let ride = shown(&s);
+        assert!(
+            ride[0].0.starts_with("seat vertical acceleration"),
+            "{ride:?}"
+        );
+        s.flat_handling = true;
+        let handling = shown(&s);
+        let origin = |signal: &str| plots_query(group_of(signal).path);
+        for (title, signal) in [
+            ("steering-wheel angle", "steering_wheel_deg"),
+            ("yaw rate", "yaw_rate_deg_s"),
+            ("lateral acceleration", "ay_m_s2"),
+            ("sideslip angle", "sideslip_deg"),
+        ] {
+            assert!(
+                handling
+                    .iter()
+                    .any(|(t, o)| t.starts_with(title) && *o == origin(signal)),
+                "{title} missing: {handling:?}"
+            );
+        }
+        assert!(
+            handling.iter().all(|(t, _)| !t.contains("seat")),
+            "{handling:?}"
+        );
+        // The yaw rate and a_y views pick exactly those series.
+        let yaw = overview(&s, 0).remove(1);
+        assert_eq!(yaw.overrides.len(), 2, "one pick per run");
+        // The whole layout: overview 6 instead of 4.
+        assert_eq!(count(&layout(&s), "TimeSeries"), 68 + 2);
+    }
+
+    /// The viewer's own time window is a minute around the time cursor: a view of a slow
+    /// signal ("whole run") sets the whole timeline, a long run's fast views their trailing
+    /// window, a short run's none (it is inside the viewer's).
+    #[test]
+    fn whole_run_views_say_so_and_long_runs_trail() {
+        let mut s = spec(&["fl", "fr", "rl", "rr"], &["vsa"]);
+        let has_axis = |v: &View| v.property_names().any(|n| n == "TimeAxis");
+        s.duration_s = 7.0;
+        assert!(has_axis(&plot(&s, "t".into(), "oil_temp_c", 0)));
+        assert!(has_axis(&plot(&s, "t".into(), "speed_m_s", 0)));
+        assert!(!has_axis(&plot(&s, "t".into(), "force_n", 0)));
+        s.duration_s = 600.0;
+        assert!(has_axis(&plot(&s, "t".into(), "force_n", 0)));
+        assert!(has_axis(&plot(&s, "t".into(), "roll_deg", 0)));
     }
 
     #[test]

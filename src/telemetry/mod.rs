@@ -234,6 +234,14 @@ pub fn run_color(index: usize) -> [u8; 3] {
     RUN_COLORS[index % RUN_COLORS.len()]
 }
 
+/// The line width of run `index` in the plots, points: runs of different widths (the first
+/// narrowest), so that a run drawn over a nearly identical one (the VSA and passive_soft
+/// inside the grooves) leaves the other visible at its edges. Set on the run's plot
+/// entities themselves, not per view.
+pub fn run_line_width(index: usize) -> f32 {
+    1.0 + 0.75 * index as f32
+}
+
 /// Largest rate of the 3-D scene (body poses, tyre arrows), Hz. The viewer draws at most
 /// ~60 frames per second, and the motions drawn (body, wheel hop at 10–15 Hz) are resolved
 /// at 100 Hz; the plots keep the full recording rate.
@@ -273,6 +281,8 @@ pub(crate) struct Signal {
 pub(crate) enum Rate {
     /// At the recording rate.
     Full,
+    /// At most at [`BODY_RATE_HZ`] (the body's attitude: roll, pitch, sideslip, steering).
+    Body,
     /// At [`SLOW_RATE_HZ`] (oil temperature, heat, fade: they change over minutes; the
     /// forward speed), shown over the whole run.
     Slow,
@@ -550,10 +560,10 @@ chassis_group!(
             .seat_accel_body_m_s2[2]),
     ]
 );
-chassis_group!(
-    ANGLE,
-    "chassis/angle_deg",
-    [
+/// The body's attitude and the steering, at most at [`BODY_RATE_HZ`].
+pub(crate) const ANGLE: Group = Group {
+    path: "chassis/angle_deg",
+    signals: &[
         chassis_signal!("roll_deg", "roll_deg", 0.2, |s| s.attitude_rad[0] * DEG),
         chassis_signal!("pitch_deg", "pitch_deg", 0.2, |s| s.attitude_rad[1] * DEG),
         chassis_signal!("sideslip_deg", "sideslip_deg", 0.2, |s| s.sideslip_rad()
@@ -561,8 +571,11 @@ chassis_group!(
         chassis_signal!("steering_wheel_deg", "steering_wheel_deg", 2.0, |s| s
             .steering_wheel_rad
             * DEG),
-    ]
-);
+    ],
+    per_corner: false,
+    rate: Rate::Body,
+    needs: Needs::All,
+};
 chassis_group!(
     YAW_RATE,
     "chassis/yaw_rate_deg_s",
@@ -749,6 +762,15 @@ pub(crate) fn group_of(name: &str) -> &'static Group {
 /// Rate of the slow signals (oil temperature, heat, damping fade, forward speed), Hz.
 pub const SLOW_RATE_HZ: f64 = 10.0;
 
+/// Largest rate of the body's attitude (roll, pitch, sideslip) and the steering-wheel
+/// angle, Hz (the CSV's default rate). They are angles of a body of 1.4 t with its modes
+/// at 1–2 Hz, and a driver's input: drawn through their 200 Hz samples they differ from
+/// the step-rate data by at most 1.3 % of their range in the comfort, speed-bump and
+/// sine-with-dwell runs, 5 % at the pothole's sideslip spike (0.015°); the yaw rate, which
+/// a pothole jolts (35 % at 200 Hz), stays at the full rate. A run recorded more slowly
+/// (`--rrd-rate-hz`, long runs) records them at its rate.
+pub const BODY_RATE_HZ: f64 = 200.0;
+
 /// Damper velocity of the damping fade, m/s (extension): the fade is the damper's force at
 /// this velocity less its force at rest (the gas spring's), at the piston position of the
 /// run's first recorded row and the oil temperature of the moment, over the same at the
@@ -774,6 +796,8 @@ pub const MAX_DEFAULT_ROWS: usize = 60_000;
 struct Block {
     /// Times of the plot rows.
     times: Vec<f64>,
+    /// Times of the body groups' rows ([`BODY_RATE_HZ`]).
+    body_times: Vec<f64>,
     /// Times of the slow groups' rows.
     slow_times: Vec<f64>,
     /// Per plot entity, its series' values row after row.
@@ -791,6 +815,7 @@ impl Block {
     /// Empty every column, keeping its allocation.
     fn clear(&mut self) {
         self.times.clear();
+        self.body_times.clear();
         self.slow_times.clear();
         self.scalars.iter_mut().for_each(Vec::clear);
         self.scene_times.clear();
@@ -814,6 +839,8 @@ struct Layout {
         rapier3d_f64::math::Pose,
     )>,
     corners: Vec<String>,
+    /// The chassis link (the dampers are drawn in its frame).
+    chassis_link: String,
     /// The groups recorded, one per scalar column.
     groups: Vec<&'static Group>,
     /// Plot entity (under `plots/`) and number of series it holds, one per scalar column.
@@ -854,16 +881,26 @@ pub fn plot_entity(path: &str, run: &str) -> String {
     format!("plots/{path}/{run}")
 }
 
+/// The dampers' entity under scene `scene` (`runs/<run>/`): a child of the chassis link's,
+/// drawn in its frame.
+fn dampers_entity(scene: &str, chassis_link: &str) -> String {
+    format!("{scene}vehicle/{chassis_link}/dampers")
+}
+
 /// The 3-D scene root of run `run`.
 pub fn scene_root(run: &str) -> String {
     format!("runs/{run}")
 }
 
-/// Rows per block handed to the sender thread.
-/// Measured with `cargo bench --bench recording`: 500-row blocks cost clearly more (Rerun
-/// encodes every chunk with its own schema), 2000–10000 rows were within the noise of each
-/// other with 2000 a little ahead (less work left after the last step).
-pub const BLOCK_ROWS: usize = 2000;
+/// Rows per block handed to the sender thread: every block is a chunk per entity, and a
+/// chunk costs ~1.5 kB of a file whatever it holds (its schema, its row in the file's
+/// manifest), ~25 kB a block for a full car's ~20 entities: 1.3 % of a block of 2000 rows,
+/// 0.3 % of one of 10,000. The simulation runs at ~50× real time, so a live viewer still
+/// gets a block about every 0.2 s of wall time.
+/// Measured with `cargo bench --bench recording`: 500-row blocks cost clearly more time
+/// (Rerun encodes every chunk with its own schema), 2000–10000 rows were within the noise
+/// of each other.
+pub const BLOCK_ROWS: usize = 10_000;
 
 fn send_block(rec: &RecordingStream, l: &Layout, b: &Block) -> anyhow::Result<()> {
     if !b.scene_times.is_empty() {
@@ -885,9 +922,12 @@ fn send_block(rec: &RecordingStream, l: &Layout, b: &Block) -> anyhow::Result<()
             rec.send_columns(
                 e.as_str(),
                 [column.clone()],
-                a.columns(std::iter::repeat_n(l.corners.len(), b.scene_times.len()))?,
+                a.columns(std::iter::repeat_n(
+                    2 * l.corners.len(),
+                    b.scene_times.len(),
+                ))?,
             )?;
-            let e = format!("{}vehicle/dampers", l.scene);
+            let e = dampers_entity(l.scene.as_str(), &l.chassis_link);
             let d = rerun::LineStrips3D::update_fields()
                 .with_strips(b.dampers.iter().map(|d| d.0))
                 .with_colors(b.dampers.iter().map(|d| d.1));
@@ -898,24 +938,71 @@ fn send_block(rec: &RecordingStream, l: &Layout, b: &Block) -> anyhow::Result<()
             )?;
         }
     }
-    // One time column per rate and block; its buffer is shared by every entity's chunk.
-    let full = rerun::TimeColumn::new_duration_secs("sim_time", b.times.iter().copied());
-    let slow = rerun::TimeColumn::new_duration_secs("sim_time", b.slow_times.iter().copied());
-    for (((p, n), v), g) in l.scalar_paths.iter().zip(&b.scalars).zip(&l.groups) {
-        let (column, rows) = match g.rate {
-            Rate::Full => (&full, b.times.len()),
-            Rate::Slow => (&slow, b.slow_times.len()),
-        };
-        if rows == 0 {
+    // One time column per block; its buffer is shared by every entity's chunk.
+    send_scalars(rec, l, Rate::Full, &b.times, &b.scalars)?;
+    send_scalars(rec, l, Rate::Body, &b.body_times, &b.scalars)
+}
+
+/// Send the rows of the groups of rate `rate`: `times`, and per group (in the layout's
+/// order) its series' values row after row (the other groups' ignored).
+fn send_scalars(
+    rec: &RecordingStream,
+    l: &Layout,
+    rate: Rate,
+    times: &[f64],
+    scalars: &[Vec<f64>],
+) -> anyhow::Result<()> {
+    if times.is_empty() {
+        return Ok(());
+    }
+    let column = rerun::TimeColumn::new_duration_secs("sim_time", times.iter().copied());
+    for (((p, n), v), g) in l.scalar_paths.iter().zip(scalars).zip(&l.groups) {
+        if g.rate != rate {
             continue;
         }
         rec.send_columns(
             l.plot(p).as_str(),
             [column.clone()],
-            rerun::Scalars::new(v.iter().copied()).columns(std::iter::repeat_n(*n, rows))?,
+            rerun::Scalars::new(v.iter().copied()).columns(std::iter::repeat_n(*n, times.len()))?,
         )?;
     }
     Ok(())
+}
+
+/// Most rows of the slow groups gathered before they are sent ([`SLOW_RATE_HZ`]: 10 s).
+/// A block of [`BLOCK_ROWS`] holds only a few of their rows, and every chunk costs ~2 kB
+/// of a file whatever it holds, so they are gathered across blocks.
+pub const SLOW_BLOCK_ROWS: usize = 100;
+
+/// The slow groups' rows, gathered across blocks by the sender thread.
+#[derive(Default)]
+struct SlowRows {
+    times: Vec<f64>,
+    /// Per group (the layout's order), its values row after row; empty for the others.
+    scalars: Vec<Vec<f64>>,
+}
+
+impl SlowRows {
+    /// Take the slow rows of `b`.
+    fn append(&mut self, l: &Layout, b: &Block) {
+        self.scalars.resize_with(b.scalars.len(), Vec::new);
+        self.times.extend_from_slice(&b.slow_times);
+        for ((mine, theirs), g) in self.scalars.iter_mut().zip(&b.scalars).zip(&l.groups) {
+            if g.rate == Rate::Slow {
+                mine.extend_from_slice(theirs);
+            }
+        }
+    }
+
+    /// Send what is gathered to `recs` and start again.
+    fn send(&mut self, recs: &[RecordingStream], l: &Layout) -> anyhow::Result<()> {
+        for rec in recs {
+            send_scalars(rec, l, Rate::Slow, &self.times, &self.scalars)?;
+        }
+        self.times.clear();
+        self.scalars.iter_mut().for_each(Vec::clear);
+        Ok(())
+    }
 }
 
 /// A run observer that records into a [`Recorder`].
@@ -925,8 +1012,12 @@ pub struct RunTrace {
     /// Its entity-path element ([`run_key`]).
     key: String,
     color: [u8; 3],
+    /// Its plot line width ([`run_line_width`]).
+    line_width: f32,
     every: usize,
     scene_every: usize,
+    /// Every how many steps the body groups are recorded (set from the step at init).
+    body_every: usize,
     /// Every how many steps the slow groups are recorded (set from the step at init).
     slow_every: usize,
     count: usize,
@@ -1052,8 +1143,10 @@ impl RunTrace {
             key: run_key(&name),
             name,
             color: run_color(index),
+            line_width: run_line_width(index),
             every,
             scene_every: scene_every.max(every),
+            body_every: every,
             slow_every: 1,
             count: 0,
             dampers: Vec::new(),
@@ -1261,6 +1354,7 @@ impl RunTrace {
         let scene_cap = cap / (self.scene_every / self.every).max(1) + 1;
         Block {
             times: Vec::with_capacity(cap),
+            body_times: Vec::new(),
             slow_times: Vec::new(),
             scalars: l
                 .scalar_paths
@@ -1269,7 +1363,7 @@ impl RunTrace {
                 .collect(),
             scene_times: Vec::with_capacity(scene_cap),
             poses: vec![Vec::with_capacity(scene_cap); l.links.len()],
-            arrows: Vec::with_capacity(scene_cap * l.corners.len()),
+            arrows: Vec::with_capacity(scene_cap * 2 * l.corners.len()),
             dampers: Vec::with_capacity(scene_cap * l.corners.len()),
         }
     }
@@ -1536,10 +1630,14 @@ pub const ROAD_HALF_WIDTH_M: f64 = 2.4;
 /// Every how many steps the 3-D scene is recorded, for plots recorded every `every` steps
 /// at step `dt_s` (a multiple of `every`, at most [`SCENE_RATE_HZ`]).
 pub fn scene_every(every: usize, dt_s: f64) -> usize {
+    rate_every(every, dt_s, SCENE_RATE_HZ)
+}
+
+/// Every how many steps something is recorded at most at `max_hz`, for plots recorded
+/// every `every` steps at step `dt_s`: a multiple of `every`.
+pub fn rate_every(every: usize, dt_s: f64, max_hz: f64) -> usize {
     let every = every.max(1);
-    let k = (1.0 / (SCENE_RATE_HZ * dt_s * every as f64))
-        .ceil()
-        .max(1.0) as usize;
+    let k = (1.0 / (max_hz * dt_s * every as f64)).ceil().max(1.0) as usize;
     every * k
 }
 
@@ -1601,6 +1699,7 @@ impl Observer for RunTrace {
             .map(|g| (g.path.to_string(), g.series(corners.len())))
             .collect();
         self.slow_every = ((1.0 / (SLOW_RATE_HZ * info.dt_s)).round() as usize).max(1);
+        self.body_every = rate_every(self.every, info.dt_s, BODY_RATE_HZ);
         self.dampers = world.dampers();
         self.chassis_link = world.config.chassis_link.clone();
         self.damper_mounts = damper_mounts(world);
@@ -1619,6 +1718,7 @@ impl Observer for RunTrace {
             links: owners,
             link_bodies,
             corners: corners.clone(),
+            chassis_link: world.config.chassis_link.clone(),
             groups: groups.clone(),
             scalar_paths,
         };
@@ -1633,20 +1733,17 @@ impl Observer for RunTrace {
             )?;
             for (v, on_chassis) in &visuals {
                 let e = format!("{}vehicle/{}", layout.scene, v.entity);
-                rec.log_static(
-                    e.as_str(),
-                    &rerun::Transform3D::from_translation_rotation(
-                        v.origin.0,
-                        rerun::Quaternion::from_xyzw(v.origin.1),
-                    ),
-                )?;
+                let pose = rerun::Transform3D::from_translation_rotation(
+                    v.origin.0,
+                    rerun::Quaternion::from_xyzw(v.origin.1),
+                );
                 // The body in the run's colour, the first box labelled with the run's name.
                 let c = if *on_chassis {
                     run_color
                 } else {
                     color(v.rgba)
                 };
-                match &v.geometry {
+                let shape: Option<Box<dyn rerun::AsComponents>> = match &v.geometry {
                     LinkGeometry::Box { size_m } => {
                         let mut bx = rerun::Boxes3D::from_sizes([[
                             size_m[0] as f32,
@@ -1658,39 +1755,45 @@ impl Observer for RunTrace {
                             bx = bx.with_labels([self.name.as_str()]).with_show_labels(true);
                             labelled = true;
                         }
-                        rec.log_static(e.as_str(), &bx)?
+                        Some(Box::new(bx))
                     }
                     LinkGeometry::Cylinder { radius_m, length_m }
-                    | LinkGeometry::Capsule { radius_m, length_m } => rec.log_static(
-                        e.as_str(),
-                        &rerun::Cylinders3D::from_lengths_and_radii(
+                    | LinkGeometry::Capsule { radius_m, length_m } => Some(Box::new(
+                        rerun::Cylinders3D::from_lengths_and_radii(
                             [*length_m as f32],
                             [*radius_m as f32],
                         )
                         .with_colors([c]),
-                    )?,
-                    LinkGeometry::Sphere { radius_m } => rec.log_static(
-                        e.as_str(),
-                        &rerun::Ellipsoids3D::from_radii([*radius_m as f32]).with_colors([c]),
-                    )?,
-                    LinkGeometry::Mesh { .. } => {}
-                }
+                    )),
+                    LinkGeometry::Sphere { radius_m } => Some(Box::new(
+                        rerun::Ellipsoids3D::from_radii([*radius_m as f32]).with_colors([c]),
+                    )),
+                    LinkGeometry::Mesh { .. } => None,
+                };
+                // Pose and shape in one row: one chunk per visual (a chunk costs ~2 kB of
+                // a file whatever it holds).
+                let mut row: Vec<&dyn rerun::AsComponents> = vec![&pose];
+                row.extend(shape.as_deref());
+                rec.log_static(e.as_str(), &row)?;
             }
+            // The tyre forces: per corner the force (white) and its road-plane part
+            // (magenta), logged with the poses.
+            let [fr, fg, fb] = TIRE_FORCE_COLOR;
+            let [pr, pg, pb] = TIRE_PLANE_FORCE_COLOR;
+            let n = corners.len();
             rec.log_static(
                 format!("{}vehicle/tire_forces", layout.scene).as_str(),
                 &rerun::Arrows3D::update_fields()
-                    // A light tint of the run's colour: visible against its car body.
-                    .with_colors([{
-                        let tint =
-                            |c: u8| u8::try_from((u16::from(c) + 3 * 255) / 4).unwrap_or(255);
-                        rerun::Color::from_rgb(tint(r), tint(g), tint(b))
-                    }])
-                    .with_radii([0.03]),
+                    .with_colors(
+                        std::iter::repeat_n(rerun::Color::from_rgb(fr, fg, fb), n)
+                            .chain(std::iter::repeat_n(rerun::Color::from_rgb(pr, pg, pb), n)),
+                    )
+                    .with_radii([TIRE_ARROW_RADIUS_M]),
             )?;
             // The dampers: a thick line between the mounts, its colour the bypass's state
             // (see [`bypass_color`]), logged with the poses.
             rec.log_static(
-                format!("{}vehicle/dampers", layout.scene).as_str(),
+                dampers_entity(&layout.scene, &self.chassis_link).as_str(),
                 &rerun::LineStrips3D::update_fields().with_radii([0.03f32]),
             )?;
             // Per plot entity: legend names, the run's colour, and which CSV column each
@@ -1720,7 +1823,14 @@ impl Observer for RunTrace {
                         scales.push(scale);
                     }
                 }
-                log_series_meta(rec, &layout.plot(g.path), &names, run_color, &cols, &scales)?;
+                log_series_meta(
+                    rec,
+                    &layout.plot(g.path),
+                    &names,
+                    (run_color, self.line_width),
+                    &cols,
+                    &scales,
+                )?;
             }
             // The groove span, start and end per corner: two rows (run start and end) draw
             // it as horizontal lines on the piston-position plots.
@@ -1747,22 +1857,27 @@ impl Observer for RunTrace {
         }
         self.groove_mm = groove;
         // Bounded: if the recording falls behind, the run waits for it instead of holding
-        // every unsent block in memory.
-        let (tx, rx) = mpsc::sync_channel::<Block>(4);
+        // every unsent block in memory (at most one waiting, one being sent, one filled).
+        let (tx, rx) = mpsc::sync_channel::<Block>(1);
         let (tx_spent, rx_spent) = mpsc::channel::<Block>();
         let streams = self.recorder.streams.clone();
         let l = layout.clone();
         let handle = std::thread::Builder::new()
             .name("rerun-sender".into())
             .spawn(move || -> anyhow::Result<()> {
+                let mut slow = SlowRows::default();
                 for block in rx {
                     for rec in &streams {
                         send_block(rec, &l, &block)?;
                     }
+                    slow.append(&l, &block);
+                    if slow.times.len() >= SLOW_BLOCK_ROWS {
+                        slow.send(&streams, &l)?;
+                    }
                     // The recorder may already be finished; then the block is just dropped.
                     let _ = tx_spent.send(block);
                 }
-                Ok(())
+                slow.send(&streams, &l)
             })?;
         self.worker = Some((tx, handle));
         self.spent = Some(rx_spent);
@@ -1805,6 +1920,11 @@ impl Observer for RunTrace {
             self.recorded_s = Some((self.recorded_s.map_or(s.time_s, |r| r.0), s.time_s));
             b.times.push(s.time_s);
         }
+        // A multiple of `every`: a body row is also a plot row.
+        let body = step.is_multiple_of(self.body_every);
+        if body {
+            b.body_times.push(s.time_s);
+        }
         // In the order of the layout's groups and of each group's signals (signal-major).
         for ((g, v), r) in layout
             .groups
@@ -1814,6 +1934,7 @@ impl Observer for RunTrace {
         {
             let due = match g.rate {
                 Rate::Full => plot,
+                Rate::Body => body,
                 Rate::Slow => slow,
             };
             if !due {
@@ -1839,42 +1960,26 @@ impl Observer for RunTrace {
             for (i, (body, offset)) in layout.link_bodies.iter().enumerate() {
                 b.poses[i].push(pose32(&(world.body_pose(*body) * *offset)));
             }
-            let yaw = s.attitude_rad[2];
-            for c in &s.corners {
-                let o = [
-                    c.wheel_center_m[0] as f32,
-                    c.wheel_center_m[1] as f32,
-                    c.road_height_m as f32,
-                ];
-                // 1 m of arrow per 5 kN; the in-plane forces turned by the heading.
-                let (fx, fy) = (
-                    c.tire.fx_n * yaw.cos() - c.tire.fy_n * yaw.sin(),
-                    c.tire.fx_n * yaw.sin() + c.tire.fy_n * yaw.cos(),
-                );
-                b.arrows.push((
-                    o,
-                    [
-                        (fx / ARROW_N_PER_M) as f32,
-                        (fy / ARROW_N_PER_M) as f32,
-                        (c.tire.fz_n / ARROW_N_PER_M) as f32,
-                    ],
-                ));
-            }
+            // Per row: every corner's force, then every corner's road-plane part.
+            let arrows: Vec<[TireArrow; 2]> = s.corners.iter().map(tire_arrows).collect();
+            b.arrows.extend(arrows.iter().map(|a| a[0]));
+            b.arrows.extend(arrows.iter().map(|a| a[1]));
             if let Some(chassis) = world.link_pose(&self.chassis_link) {
+                // In the chassis link's frame (the entity is its child): the top mounts stay
+                // put, and a row repeats most of the previous one's bytes.
                 for (c, m) in s.corners.iter().zip(&self.damper_mounts) {
-                    let w = |p: [f64; 3]| {
-                        let q = chassis * rapier3d_f64::glamx::DVec3::from(p);
-                        [q.x as f32, q.y as f32, q.z as f32]
-                    };
-                    let top = w(m.0);
+                    let f = |p: [f64; 3]| p.map(|x| x as f32);
+                    let top = f(m.0);
                     // The lower mount moves with the wheel (its travel times the damper's
                     // motion ratio, along the chassis' vertical); a slider corner's is
                     // the wheel centre.
                     let lower = if m.2 > 0.0 {
                         let l = m.1;
-                        w([l[0], l[1], l[2] + c.suspension_travel_m * m.2])
+                        f([l[0], l[1], l[2] + c.suspension_travel_m * m.2])
                     } else {
-                        c.wheel_center_m.map(|x| x as f32)
+                        let q =
+                            chassis.inverse() * rapier3d_f64::glamx::DVec3::from(c.wheel_center_m);
+                        f([q.x, q.y, q.z])
                     };
                     b.dampers
                         .push(([top, lower], bypass_color(c.damper.bypass_open_fraction)));
@@ -1979,36 +2084,81 @@ fn damper_mounts(world: &VehicleWorld) -> Vec<([f64; 3], [f64; 3], f64)> {
         .collect()
 }
 
-/// Scale of the tyre force arrows: newtons per metre of arrow (a 4 kN wheel load is 0.8 m).
-pub const ARROW_N_PER_M: f64 = 5000.0;
+/// Scale of the tyre force arrows: newtons per metre of arrow (a 4 kN wheel load is 0.4 m,
+/// a tenth of the car's length; a 1 g corner's 8 kN outer load 0.8 m).
+pub const ARROW_N_PER_M: f64 = 10_000.0;
+
+/// The scale of the tyre force arrows as a reviewer reads it (the 3-D view's title).
+pub const ARROW_SCALE_LABEL: &str = "tyre forces: 1 m = 10 kN";
+
+/// Colour of a tyre's force arrow: white, which no car (the runs' colours), damper (green
+/// to red), road (grey, blue, orange) or the dark background is.
+pub const TIRE_FORCE_COLOR: [u8; 3] = [255, 255, 255];
+
+/// Colour of the arrow of a tyre force's road-plane part (longitudinal and lateral):
+/// magenta, apart from the force's white and from the road.
+pub const TIRE_PLANE_FORCE_COLOR: [u8; 3] = [255, 60, 255];
+
+/// Radius of the tyre force arrows' shafts, m (4 cm: as thick as the dampers' lines).
+pub const TIRE_ARROW_RADIUS_M: f32 = 0.04;
+
+/// Height of the road-plane arrow above the contact point, m: a shaft's radius and a
+/// margin, so that the road mesh (linear between stations) does not bury it.
+pub const TIRE_PLANE_ARROW_LIFT_M: f64 = 0.06;
+
+/// An arrow: origin and vector, world, m.
+pub type TireArrow = ([f32; 3], [f32; 3]);
+
+/// A corner's two tyre force arrows ([`ARROW_N_PER_M`]): the tyre's force on the wheel
+/// from its contact point, and the force's part in the road plane (longitudinal and
+/// lateral, the turn's or the braking's) from [`TIRE_PLANE_ARROW_LIFT_M`] above the contact
+/// point.
+pub fn tire_arrows(c: &CornerOutput) -> [TireArrow; 2] {
+    let v = |x: [f64; 3]| x.map(|x| (x / ARROW_N_PER_M) as f32);
+    let p = c.contact_point_m;
+    let f = c.tire_force_w_n;
+    // The road's normal: from the contact point to the wheel centre (the contact point is
+    // the wheel centre moved along the normal onto the road).
+    let d = [0, 1, 2].map(|i| c.wheel_center_m[i] - p[i]);
+    let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let n = if len > 1e-9 {
+        d.map(|x| x / len)
+    } else {
+        [0.0, 0.0, 1.0]
+    };
+    let fn_ = f[0] * n[0] + f[1] * n[1] + f[2] * n[2];
+    let plane = [0, 1, 2].map(|i| f[i] - fn_ * n[i]);
+    let lifted = [0, 1, 2].map(|i| p[i] + TIRE_PLANE_ARROW_LIFT_M * n[i]);
+    [
+        (p.map(|x| x as f32), v(f)),
+        (lifted.map(|x| x as f32), v(plane)),
+    ]
+}
 
 /// Static series styling and CSV provenance of one plot entity.
 fn log_series_meta(
     rec: &RecordingStream,
     entity: &str,
     names: &[String],
-    color: rerun::Color,
+    (color, width): (rerun::Color, f32),
     csv_columns: &[String],
     csv_scales: &[f64],
 ) -> anyhow::Result<()> {
-    rec.log_static(
-        entity,
-        &rerun::SeriesLines::new()
-            .with_names(names.iter().map(String::as_str))
-            .with_colors(std::iter::repeat_n(color, names.len())),
-    )?;
-    rec.log_static(
-        entity,
-        &rerun::AnyValues::default()
-            .with_component::<rerun::components::Text>(
-                "vsasim.csv_columns",
-                csv_columns.iter().map(String::as_str),
-            )
-            .with_component::<rerun::components::Scalar>(
-                "vsasim.csv_scale",
-                csv_scales.iter().copied(),
-            ),
-    )?;
+    // One row, one chunk (a chunk costs ~2 kB of a file whatever it holds).
+    let style = rerun::SeriesLines::new()
+        .with_names(names.iter().map(String::as_str))
+        .with_colors(std::iter::repeat_n(color, names.len()))
+        .with_widths(std::iter::repeat_n(width, names.len()));
+    let provenance = rerun::AnyValues::default()
+        .with_component::<rerun::components::Text>(
+            "vsasim.csv_columns",
+            csv_columns.iter().map(String::as_str),
+        )
+        .with_component::<rerun::components::Scalar>(
+            "vsasim.csv_scale",
+            csv_scales.iter().copied(),
+        );
+    rec.log_static(entity, &[&style as &dyn rerun::AsComponents, &provenance])?;
     Ok(())
 }
 
@@ -2206,6 +2356,13 @@ impl LayoutSpec {
             kinds: setups.iter().map(|s| RunKind::of(&s.dampers)).collect(),
             overview_corner: 0,
             path_bounds_m: None,
+            flat_handling: setups.first().is_some_and(|s| {
+                s.road.is_flat()
+                    && !matches!(
+                        s.scenario.steering,
+                        crate::sim::SteeringSpec::Open(crate::driver::SteeringProgram::None)
+                    )
+            }),
             vehicle_half_m: setups
                 .first()
                 .and_then(|s| {
@@ -2227,8 +2384,59 @@ impl LayoutSpec {
 
 #[cfg(test)]
 mod tests {
-    use super::refine_stations;
+    use super::{ARROW_N_PER_M, TIRE_PLANE_ARROW_LIFT_M, refine_stations, tire_arrows};
     use crate::road::Road;
+    use crate::vehicle::CornerOutput;
+
+    fn close(a: [f32; 3], b: [f64; 3]) -> bool {
+        a.iter()
+            .zip(b)
+            .all(|(a, b)| (f64::from(*a) - b).abs() < 1e-6)
+    }
+
+    /// Issue 24: the arrows start at the contact patch, a 4 kN load is 0.4 m, and a
+    /// turn's lateral force shows both in the force's lean and as its own arrow along the
+    /// road, also on a slope (the road-plane part is perpendicular to the road's normal).
+    #[test]
+    fn tire_arrows_start_at_the_contact_patch_with_the_force_and_its_road_plane_part() {
+        let c = CornerOutput {
+            wheel_center_m: [10.0, 2.0, 0.31],
+            contact_point_m: [10.0, 2.0, 0.0],
+            tire_force_w_n: [500.0, 2500.0, 4000.0],
+            ..CornerOutput::default()
+        };
+        let [force, plane] = tire_arrows(&c);
+        assert!(close(force.0, [10.0, 2.0, 0.0]), "{force:?}");
+        assert!(close(force.1, [0.05, 0.25, 0.4]), "{force:?}");
+        assert!(
+            (ARROW_N_PER_M - 10_000.0).abs() < 1e-9,
+            "the scale the title names"
+        );
+        assert!(
+            close(plane.0, [10.0, 2.0, TIRE_PLANE_ARROW_LIFT_M]),
+            "{plane:?}"
+        );
+        assert!(close(plane.1, [0.05, 0.25, 0.0]), "{plane:?}");
+        // A road sloping 10° about the x axis: the normal leans to -y.
+        let (s, co) = 10f64.to_radians().sin_cos();
+        let n = [0.0, -s, co];
+        let sloped = CornerOutput {
+            wheel_center_m: [0.31 * n[0], 0.31 * n[1], 0.31 * n[2]],
+            contact_point_m: [0.0; 3],
+            tire_force_w_n: [0.0, 1000.0 * co + 4000.0 * n[1], 1000.0 * s + 4000.0 * n[2]],
+            ..CornerOutput::default()
+        };
+        let [_, plane] = tire_arrows(&sloped);
+        let along_n: f64 = plane.1.iter().zip(n).map(|(a, b)| f64::from(*a) * b).sum();
+        assert!(along_n.abs() < 1e-6, "{plane:?}");
+        let len = plane
+            .1
+            .iter()
+            .map(|x| f64::from(*x).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!((len - 0.1).abs() < 1e-6, "the 1 kN lateral force: {len}");
+    }
 
     /// The shipped 20 mm cleat lies between two stations 0.3 m apart (19.8 and 20.1 m);
     /// refined, the mesh has stations on it (issue 24: it was absent), and a flat stretch
