@@ -108,6 +108,9 @@ fn a_single_run_records_no_more_bytes_than_before_the_entity_split() {
     ok(&[
         "run",
         "scenarios/speed_bump_30kph.toml",
+        // The step of the build it is compared with (the scenario now ships 1.25 ms).
+        "--set",
+        "dt_s=0.001",
         "--out",
         dir.path().to_str().unwrap(),
         "--rrd",
