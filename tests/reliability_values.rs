@@ -482,7 +482,10 @@ fn a_vehicle_that_cannot_rest_inside_its_strokes_is_refused() {
     let (d, v) = vehicles_with("quarter_car/vehicle.toml", |t| {
         preload(t)
             .replace("damper = \"vsa\"", "damper = \"linear:1000\"")
-            .replace("rebound_stop_travel_m = 0.010", "rebound_stop_travel_m = 0.003")
+            .replace(
+                "rebound_stop_travel_m = 0.010",
+                "rebound_stop_travel_m = 0.003",
+            )
     });
     let vehicle = v.join("quarter_car/vehicle.toml");
     let sc = scenario_for(d.path(), &vehicle);

@@ -144,7 +144,7 @@ impl TabulatedVsa {
         } else {
             grid.open_fraction_points
         };
-        let t = Self {
+        Self {
             np,
             nc,
             gas_pa,
@@ -160,8 +160,7 @@ impl TabulatedVsa {
             k_fine,
             nt,
             rows: (0..nt * 2 * nc * np).map(|_| OnceLock::new()).collect(),
-        };
-        t
+        }
     }
 
     /// Temperature of node `k`, °C.
