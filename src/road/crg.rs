@@ -976,6 +976,15 @@ fn parse_header(buf: &[u8], e: &Err_) -> Result<Header, InputError> {
         if section == Section::Ct && !line.starts_with('$') {
             continue;
         }
+        // In a $ROAD_CRG_FILE block only a `$` in the first column ends the block, as the C
+        // library reads it (`tagIsEndOfSection`): an indented `$NAME/…` is a file name that
+        // starts with an environment variable (replaced by its value, see `include_path`).
+        if section == Section::File && !line.starts_with('$') && t.starts_with('$') {
+            if let Some((name, _)) = &mut h.include {
+                name.push_str(strip_comment(t).trim());
+            }
+            continue;
+        }
         if let Some(tag) = t.strip_prefix('$') {
             if tag.starts_with("$$$") {
                 h.data_start = pos;
@@ -1010,6 +1019,18 @@ fn parse_header(buf: &[u8], e: &Err_) -> Result<Header, InputError> {
                         h.include = Some((String::new(), line_no));
                         h.mods.mark_include();
                         Section::File
+                    }
+                    _ if section == Section::File => {
+                        return Err(e.invalid(
+                            format!("line {line_no} $ROAD_CRG_FILE"),
+                            format!("${tag}"),
+                            "a `$` in the first column ends the $ROAD_CRG_FILE block (the \
+                             OpenCRG C library reads the line so, and is then left with no \
+                             file name), so a file name cannot start with an environment \
+                             variable there; indent the line by a space (` $NAME/file.crg`): \
+                             the variable is then replaced by its value from the environment, \
+                             as the library does",
+                        ));
                     }
                     _ => {
                         return Err(e.invalid(
@@ -1178,8 +1199,14 @@ fn resolve_includes(
     }
     let target =
         include_path(&name, path).map_err(|reason| e.invalid(at.clone(), &name, &reason))?;
+    // A name through an environment variable is shown with what it expanded to.
+    let shown = if name.contains('$') {
+        format!("{name} (expanded: {})", target.display())
+    } else {
+        target.display().to_string()
+    };
     let bytes = crate::input::read_bytes_limited(&target, MAX_FILE_BYTES)
-        .map_err(|err| e.invalid(at.clone(), target.display(), &err.to_string()))?;
+        .map_err(|err| e.invalid(at.clone(), &shown, &err.to_string()))?;
     let mut inner = parse_header(&bytes, &Err_ { path: &target })?;
     let (mut h, data, data_path) = match inner.include.take() {
         Some(next) => resolve_includes(inner, next, &target, depth + 1)?,
