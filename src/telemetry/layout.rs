@@ -94,8 +94,21 @@ pub const THERMAL_RUN_S: f64 = 120.0;
 /// The visible time window of a long run, s.
 pub const WINDOW_S: f64 = 10.0;
 
-/// Camera offset from the tracked car (behind, to the right, above), m.
-pub const CHASE_OFFSET_M: [f32; 3] = [-9.0, -8.0, 4.5];
+/// Direction from the tracked car to the camera (behind, to the right, above); its length
+/// does not matter: the distance is [`chase_distance_m`].
+pub const CHASE_DIRECTION: [f32; 3] = [-9.0, -8.0, 4.5];
+
+/// How far the chase camera stands from the centre of the cars it keeps in view, m: the
+/// viewer's own rule for a tracked entity (1.5 × the radius of the sphere around its
+/// bounding box, `re_view_spatial::eye`), applied to the camera-target box. The viewer
+/// applies that rule only if the box is loaded on the frame tracking starts (a recording
+/// opened from a file is not), and otherwise keeps the blueprint's eye distance; placing
+/// the blueprint's eye at this distance gives the same view either way.
+pub fn chase_distance_m(box_m: &[[f32; 3]; 2]) -> f32 {
+    let [lo, hi] = box_m;
+    let half = |i: usize| 0.5 * (hi[i] - lo[i]);
+    1.5 * (half(0).powi(2) + half(1).powi(2) + half(2).powi(2)).sqrt()
+}
 
 /// The entity the 3-D view's camera tracks (on the middle run's chassis) and the half
 /// extents of the box it spans, m: the chase distance is 1.5× the box's half diagonal.
@@ -120,8 +133,8 @@ pub fn camera_target(spec: &LayoutSpec) -> (String, [[f32; 3]; 2]) {
         {
             let [hx, hy, hz] = spec.vehicle_half_m;
             [
-                [-1.8 * hx, lo - 2.2 * hy, -2.5 * hz],
-                [1.8 * hx, hi + 2.2 * hy, 2.5 * hz],
+                [-1.1 * hx, lo - 1.3 * hy, -1.5 * hz],
+                [1.1 * hx, hi + 1.3 * hy, 1.5 * hz],
             ]
         },
     )
@@ -429,21 +442,23 @@ pub fn layout(spec: &LayoutSpec) -> Node {
     // The camera follows the middle run's car, so that every car of a comparison is in view.
     let mid = spec.runs.len().saturating_sub(1) / 2;
     let y = spec.offsets_y_m.get(mid).copied().unwrap_or(0.0);
+    let (target, target_box) = camera_target(spec);
+    let look_m = [0.0, y, 0.0];
     let eye = bp::EyeControls3D::new()
         .with_kind(bpc::Eye3DKind::Orbital)
         .with_position({
-            // The chase offset is for a car of 4.4 m; a smaller vehicle (the quarter car's
-            // 0.8 m body) is filmed from proportionally nearer.
-            let k = (spec.vehicle_half_m[0] / 2.2).clamp(0.2, 3.0);
+            let d = CHASE_DIRECTION;
+            let k =
+                chase_distance_m(&target_box) / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
             [
-                k * CHASE_OFFSET_M[0],
-                y + k * CHASE_OFFSET_M[1],
-                k * CHASE_OFFSET_M[2],
+                look_m[0] + k * d[0],
+                look_m[1] + k * d[1],
+                look_m[2] + k * d[2],
             ]
         })
-        .with_look_target([2.0, y, 0.3])
+        .with_look_target(look_m)
         .with_eye_up([0.0, 0.0, 1.0])
-        .with_tracking_entity(camera_target(spec).0);
+        .with_tracking_entity(target);
     let view3d = View::new(
         "3D",
         format!(

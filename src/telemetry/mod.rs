@@ -156,7 +156,7 @@ impl Recorder {
             rec.log_static(
                 entity.as_str(),
                 &rerun::Points3D::new(corners)
-                    .with_radii([0.0f32])
+                    .with_radii([0.001f32])
                     .with_colors([rerun::Color::from_unmultiplied_rgba(0, 0, 0, 0)]),
             )?;
             blueprint::send(rec, &root)?;
@@ -1028,6 +1028,9 @@ pub struct RunTrace {
     chassis_link: String,
     /// Events of the run (time, level, text), sent as a `TextLog` at `events/<run>`.
     events: Vec<(f64, &'static str, String)>,
+    /// The groove exits and entries, listed with the events (thinned to fit, see
+    /// [`thin_groove_events`]).
+    groove_events: Vec<GrooveEvent>,
     /// Per corner: inside the grooves (bypass open), wheel off the ground, and the time of
     /// the last groove event (a piston near a groove end would otherwise log one per
     /// oscillation).
@@ -1062,6 +1065,70 @@ pub struct RunTrace {
     spent: Option<mpsc::Receiver<Block>>,
 }
 
+/// A groove exit or entry of one corner's piston (listed at least
+/// [`GROOVE_EVENT_GAP_S`] after the corner's last one).
+#[derive(Clone, Debug, PartialEq)]
+struct GrooveEvent {
+    time_s: f64,
+    corner: String,
+    /// Back in the grooves (true) or out of them.
+    inside: bool,
+    position_mm: f64,
+    /// Crossings of this corner since its last listed event that are not listed.
+    unlisted_before: usize,
+}
+
+impl GrooveEvent {
+    fn text(&self) -> String {
+        let what = if self.inside {
+            "piston back in the grooves (soft)"
+        } else {
+            "piston out of the grooves (hard)"
+        };
+        let text = format!("{}: {what}, at {:.1} mm", self.corner, self.position_mm);
+        match self.unlisted_before {
+            0 => text,
+            1 => format!("{text} (1 crossing since the last listed one not listed)"),
+            n => format!("{text} ({n} crossings since the last listed one not listed)"),
+        }
+    }
+}
+
+/// The groove events to list within `budget`: all of them if they fit, else each corner's
+/// at least `gap` apart for the smallest `gap` of [`GROOVE_EVENT_GAP_S`] × 2^k that fits, the
+/// crossings in between counted on the next listed one (so the list spans the whole run:
+/// a 10-minute warm-up on a rough road is not cut off after its first seconds). Returns
+/// the events and the gap used (None: all listed).
+fn thin_groove_events(events: &[GrooveEvent], budget: usize) -> (Vec<GrooveEvent>, Option<f64>) {
+    if events.len() <= budget {
+        return (events.to_vec(), None);
+    }
+    let mut gap = GROOVE_EVENT_GAP_S;
+    loop {
+        gap *= 2.0;
+        let mut last: std::collections::HashMap<&str, (f64, usize)> = Default::default();
+        let mut kept = Vec::new();
+        for e in events {
+            let (t_last, pending) = last
+                .entry(e.corner.as_str())
+                .or_insert((f64::NEG_INFINITY, 0));
+            if e.time_s - *t_last >= gap {
+                kept.push(GrooveEvent {
+                    unlisted_before: e.unlisted_before + *pending,
+                    ..e.clone()
+                });
+                *t_last = e.time_s;
+                *pending = 0;
+            } else {
+                *pending += 1 + e.unlisted_before;
+            }
+        }
+        if kept.len() <= budget || gap > 1e9 {
+            return (kept, Some(gap));
+        }
+    }
+}
+
 /// Per-corner state of the event detector.
 struct CornerEventState {
     /// Inside the grooves (None: the damper has no bypass).
@@ -1079,7 +1146,8 @@ pub const WHEEL_LAND_N: f64 = 50.0;
 /// Least time between listed groove events of one corner, s (a rough road moves a piston
 /// across a groove end many times a second).
 pub const GROOVE_EVENT_GAP_S: f64 = 0.5;
-/// Most events listed per run.
+/// Most events listed per run, about (past it, the list is thinned evenly through the
+/// run; see [`thin_groove_events`]).
 pub const MAX_EVENTS: usize = 400;
 
 /// The instants of the standards, from a run's metrics: pointer and event text.
@@ -1152,6 +1220,7 @@ impl RunTrace {
             count: 0,
             dampers: Vec::new(),
             events: Vec::new(),
+            groove_events: Vec::new(),
             corner_events: Vec::new(),
             peak_roll: (0.0, 0.0),
             damper_mounts: Vec::new(),
@@ -1246,26 +1315,13 @@ impl RunTrace {
                 if now != inside {
                     e.in_groove = Some(now);
                     if s.time_s - e.last_groove_event_s >= GROOVE_EVENT_GAP_S {
-                        let text = if now {
-                            format!(
-                                "{id}: piston back in the grooves (soft), at {:.1} mm",
-                                c.damper_position_m * 1e3
-                            )
-                        } else {
-                            format!(
-                                "{id}: piston out of the grooves (hard), at {:.1} mm",
-                                c.damper_position_m * 1e3
-                            )
-                        };
-                        let extra = std::mem::take(&mut e.suppressed);
-                        let text = if extra > 0 {
-                            format!(
-                                "{text} ({extra} crossings in the {GROOVE_EVENT_GAP_S} s before not listed)"
-                            )
-                        } else {
-                            text
-                        };
-                        self.events.push((s.time_s, "INFO", text));
+                        self.groove_events.push(GrooveEvent {
+                            time_s: s.time_s,
+                            corner: id.clone(),
+                            inside: now,
+                            position_mm: c.damper_position_m * 1e3,
+                            unlisted_before: std::mem::take(&mut e.suppressed),
+                        });
                         e.last_groove_event_s = s.time_s;
                     } else {
                         e.suppressed += 1;
@@ -1301,17 +1357,45 @@ impl RunTrace {
                 format!("peak roll {:.2}°", self.peak_roll.0),
             ));
         }
+        // The other events (wheel lift, the standards' instants) first; the groove events
+        // share what is left of the list.
         self.events.sort_by(|a, b| a.0.total_cmp(&b.0));
         if self.events.len() > MAX_EVENTS {
-            let n = self.events.len() - MAX_EVENTS;
-            self.events.truncate(MAX_EVENTS);
-            let t = self.events.last().map_or(0.0, |e| e.0);
+            // Evenly through the run, not its first part.
+            let n = self.events.len();
+            let k = n.div_ceil(MAX_EVENTS - 1);
+            let first = self.events.first().map_or(0.0, |e| e.0);
+            self.events = std::mem::take(&mut self.events)
+                .into_iter()
+                .step_by(k)
+                .collect();
             self.events.push((
-                t,
+                first,
                 "WARN",
-                format!("{n} later events not listed (at most {MAX_EVENTS})"),
+                format!("{n} wheel-lift and other events: every {k}th listed"),
             ));
         }
+        let budget = MAX_EVENTS
+            .saturating_sub(self.events.len())
+            .max(MAX_EVENTS / 2);
+        let (grooves, gap) = thin_groove_events(&self.groove_events, budget);
+        if let Some(gap) = gap {
+            let n: usize = self
+                .groove_events
+                .iter()
+                .map(|e| 1 + e.unlisted_before)
+                .sum();
+            self.events.push((
+                self.groove_events.first().map_or(0.0, |e| e.time_s),
+                "INFO",
+                format!(
+                    "{n} groove crossings: each corner's listed at least {gap} s apart, the ones between counted on the next"
+                ),
+            ));
+        }
+        self.events
+            .extend(grooves.iter().map(|e| (e.time_s, "INFO", e.text())));
+        self.events.sort_by(|a, b| a.0.total_cmp(&b.0));
         if self.events.is_empty() {
             return Ok(());
         }
@@ -2058,8 +2142,8 @@ pub fn bypass_color(f: f64) -> rerun::Color {
     rerun::Color::from_rgb(r as u8, g as u8, 40)
 }
 
-/// Each corner's damper mounts in the chassis link's frame: the top mount and the lower
-/// mount at design, and the damper's travel per unit wheel travel (0 for a corner without
+/// Each corner's damper mounts in the chassis link's frame (the hardpoints shifted by the
+/// hardpoint frame's origin in it): the top mount and the lower mount at design, and the damper's travel per unit wheel travel (0 for a corner without
 /// hardpoints, whose damper is drawn from 0.3 m above the wheel centre down to it).
 fn damper_mounts(world: &VehicleWorld) -> Vec<([f64; 3], [f64; 3], f64)> {
     let chassis = world.link_pose(&world.config.chassis_link);
@@ -2071,8 +2155,15 @@ fn damper_mounts(world: &VehicleWorld) -> Vec<([f64; 3], [f64; 3], f64)> {
         .enumerate()
         .map(|(i, c)| match &c.linkage {
             Some(l) => {
+                // Hardpoints are in the vehicle frame (Chrono's: the front axle's centre at
+                // wheel-centre height); the entity is in the chassis link's frame.
+                let o = world.config.kinematics_origin_m;
                 let (t, b) = (l.damper.chassis, l.damper.lower);
-                ([t.x, t.y, t.z], [b.x, b.y, b.z], c.motion_ratio.abs())
+                (
+                    [t.x + o[0], t.y + o[1], t.z + o[2]],
+                    [b.x + o[0], b.y + o[1], b.z + o[2]],
+                    c.motion_ratio.abs(),
+                )
             }
             None => {
                 let wc = centers.get(i).copied().unwrap_or_default();
@@ -2469,5 +2560,130 @@ mod tests {
         // Only the stretch around the cleat is refined (15 stations 2 cm apart over 0.3 m).
         assert!(refined.len() <= stations.len() + 16, "{}", refined.len());
         assert!(refined.windows(2).all(|w| w[1][0] > w[0][0]), "in order");
+    }
+}
+
+#[cfg(test)]
+mod damper_drawing_tests {
+    use std::sync::Arc;
+
+    use crate::damper::{Damper, Linear};
+    use crate::road::RoadModel;
+    use crate::sim::start_pose;
+    use crate::vehicle::{VehicleConfig, VehicleWorld};
+
+    /// Issue 24: each damper is drawn at the wheel it serves. The hardpoints are in the
+    /// vehicle frame (front axle centre), the drawing in the chassis link's (the CoM,
+    /// 1.37 m behind it on the sedan): the mounts must be shifted, or every damper stands
+    /// a wheelbase's fraction behind its wheel (it stood 1.37 m back, on the road behind
+    /// the car). Reference: the URDF's wheel centres, which the hardpoints do not derive.
+    #[test]
+    fn the_dampers_are_drawn_at_their_wheels_in_the_chassis_frame() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        for vehicle in ["compact_sedan", "quarter_car"] {
+            let cfg = VehicleConfig::load(&root.join(format!("vehicles/{vehicle}/vehicle.toml")))
+                .unwrap();
+            let dampers: Vec<Arc<dyn Damper>> = cfg
+                .corners
+                .iter()
+                .map(|_| {
+                    Arc::new(Linear {
+                        name: "linear".into(),
+                        coefficient_n_s_m: 3000.0,
+                    }) as Arc<dyn Damper>
+                })
+                .collect();
+            let road = RoadModel::flat();
+            let world = VehicleWorld::new(cfg.clone(), dampers, start_pose(&cfg, &road, 0.0), 1e-3);
+            let chassis = world.link_pose(&cfg.chassis_link).unwrap();
+            let mounts = super::damper_mounts(&world);
+            assert_eq!(mounts.len(), cfg.corners.len());
+            for (i, (wc, (top, lower, _))) in world.wheel_centers().iter().zip(&mounts).enumerate()
+            {
+                let wc = chassis.inverse() * *wc;
+                let horizontal =
+                    |p: [f64; 3]| ((p[0] - wc.x).powi(2) + (p[1] - wc.y).powi(2)).sqrt();
+                // A strut's lower mount sits on the upright, a wishbone's damper on the
+                // lower arm: within 0.25 m of the wheel centre in plan view; the top
+                // mount above the lower one, and within 0.4 m in plan view (struts lean).
+                assert!(
+                    horizontal(*lower) < 0.25,
+                    "{vehicle} corner {i}: lower mount {lower:?}, wheel centre {wc:?}"
+                );
+                assert!(
+                    horizontal(*top) < 0.4 && top[2] > lower[2] + 0.1,
+                    "{vehicle} corner {i}: top mount {top:?}, lower {lower:?}, wheel {wc:?}"
+                );
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod event_tests {
+    use super::{GROOVE_EVENT_GAP_S, GrooveEvent, thin_groove_events};
+
+    fn crossings(events: &[GrooveEvent]) -> usize {
+        events.iter().map(|e| 1 + e.unlisted_before).sum()
+    }
+
+    /// Issue 24: a long run's groove events are thinned through the whole run, not cut
+    /// off after its first 400 (the warm-up's list ended at 6 s of 600): within the
+    /// budget, each corner's listed events at least the gap apart, the last one near the
+    /// run's end, and every crossing counted once (listed or counted on a listed one).
+    #[test]
+    fn groove_events_are_thinned_through_the_whole_run_and_every_crossing_is_counted() {
+        let mut events = Vec::new();
+        for k in 0..1200 {
+            for (i, corner) in ["fl", "fr", "rl", "rr"].iter().enumerate() {
+                events.push(GrooveEvent {
+                    time_s: k as f64 * GROOVE_EVENT_GAP_S + 0.01 * i as f64,
+                    corner: (*corner).to_string(),
+                    inside: k % 2 == 0,
+                    position_mm: 15.0,
+                    unlisted_before: k % 3,
+                });
+            }
+        }
+        let (all, gap) = thin_groove_events(&events, events.len());
+        assert_eq!((all.len(), gap), (events.len(), None));
+        let (kept, gap) = thin_groove_events(&events, 300);
+        let gap = gap.unwrap();
+        assert!(kept.len() <= 300 && kept.len() > 150, "{} kept", kept.len());
+        let last = kept.iter().map(|e| e.time_s).fold(0.0, f64::max);
+        assert!(last > 600.0 - 2.0 * gap, "the list ends at {last} s of 600");
+        for corner in ["fl", "fr", "rl", "rr"] {
+            let t: Vec<f64> = kept
+                .iter()
+                .filter(|e| e.corner == corner)
+                .map(|e| e.time_s)
+                .collect();
+            assert!(t.windows(2).all(|w| w[1] - w[0] >= gap - 1e-9));
+        }
+        // Crossings after a corner's last listed event are not on any listed one.
+        let tail: usize = ["fl", "fr", "rl", "rr"]
+            .iter()
+            .map(|c| {
+                let t_last = kept
+                    .iter()
+                    .filter(|e| e.corner == *c)
+                    .map(|e| e.time_s)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                crossings(
+                    &events
+                        .iter()
+                        .filter(|e| e.corner == *c && e.time_s > t_last)
+                        .cloned()
+                        .collect::<Vec<_>>(),
+                )
+            })
+            .sum();
+        assert_eq!(crossings(&kept) + tail, crossings(&events));
+        let second = kept.iter().find(|e| e.time_s >= gap).unwrap();
+        assert!(
+            second
+                .text()
+                .contains("crossings since the last listed one not listed")
+        );
     }
 }
