@@ -515,12 +515,20 @@ pub fn scatter_plot(
         let mut entries = Vec::new();
         let cs = colors(clouds.iter().chain(lines));
         for (s, c) in clouds.iter().zip(&cs) {
-            chart.draw_series(
+            // One dot per pixel it lands on (a run's 15,000 samples of an F–V loop fall on
+            // a few thousand pixels; drawing each was most of the PNG's cost): the same
+            // picture but for where dots on one pixel would have stacked their alpha.
+            let mut seen = std::collections::HashSet::new();
+            let dots: Vec<(f64, f64)> = {
+                let area = chart.plotting_area();
                 s.points
                     .iter()
                     .filter(|q| q.0.is_finite() && q.1.is_finite())
-                    .map(|q| Circle::new(*q, 3, c.mix(0.6).filled())),
-            )?;
+                    .filter(|q| seen.insert(area.map_coordinate(q)))
+                    .copied()
+                    .collect()
+            };
+            chart.draw_series(dots.iter().map(|q| Circle::new(*q, 3, c.mix(0.6).filled())))?;
             entries.push((s.label.clone(), *c, Mark::Dot));
         }
         for (s, c) in lines.iter().zip(&cs[clouds.len()..]) {

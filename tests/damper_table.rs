@@ -114,3 +114,38 @@ fn table_reproduces_cavitation_at_zero_gas_charge() {
     assert!(cav, "no cavitation at P0 = 0 anywhere up to 2.5 m/s");
     println!("P0 = 0: worst deviation {w:.3} of the bound");
 }
+
+/// Issue 23: the rows a run reads first are built on another thread while the vehicle
+/// settles; a table read while (or after) that thread builds them gives exactly what a
+/// table that builds every row where it is read gives (both the same deterministic solve,
+/// each row once: the reference is the table without the prefetch).
+#[test]
+fn prefetched_rows_give_the_same_forces_bit_for_bit() {
+    let t0 = 20.0;
+    let grid = TableGrid {
+        temperature_range_c: Some((-10.0, 150.0)),
+        ..TableGrid::default()
+    };
+    let plain = TabulatedVsa::new(vsa(BypassMode::PositionSensitive, t0), grid);
+    let fetched = std::sync::Arc::new(TabulatedVsa::new(
+        vsa(BypassMode::PositionSensitive, t0),
+        grid,
+    ));
+    fetched.clone().prefetch(t0);
+    for i in 0..200 {
+        let x = -0.03 + 0.06 * f64::from(i) / 199.0;
+        for v in [-1.2, -0.31, -0.05, -0.004, 0.003, 0.07, 0.4, 1.7] {
+            for t in [t0, 23.5, 61.0] {
+                let (a, b) = (
+                    plain.evaluate_at_temperature(x, v, t),
+                    fetched.evaluate_at_temperature(x, v, t),
+                );
+                assert_eq!(
+                    a.force_n.to_bits(),
+                    b.force_n.to_bits(),
+                    "x {x}, v {v}, t {t}"
+                );
+            }
+        }
+    }
+}

@@ -89,6 +89,9 @@ impl Damper for SemiActiveDamper {
     fn name(&self) -> &str {
         &self.name
     }
+    fn prefetch(self: Arc<Self>, temperature_c: f64) {
+        self.inner.clone().prefetch(temperature_c);
+    }
     fn evaluate(&self, x: f64, v: f64) -> DamperState {
         self.inner.evaluate(x, v)
     }

@@ -166,6 +166,15 @@ pub trait Damper: Send + Sync {
         false
     }
 
+    /// Start building, on another thread, the lookup data a run at oil temperature
+    /// `temperature_c` will read first (a tabulated damper's rows near that temperature),
+    /// so that the run's first steps need not build them. Nothing for a damper that has
+    /// nothing to build. A query of data under construction waits for it; results do not
+    /// depend on whether or when this is called.
+    fn prefetch(self: std::sync::Arc<Self>, temperature_c: f64) {
+        let _ = temperature_c;
+    }
+
     /// The valve command whose hydraulic force (gas and friction excluded) at
     /// `position_m`, `velocity_m_s` and `oil_temperature_c` is `force_n`, clipped to the
     /// valve's range (0 hardest, 1 softest): the inverse of the damper's own F–V map.

@@ -205,6 +205,35 @@ impl TabulatedVsa {
         })
     }
 
+    /// Build, on another thread, the rows a run at `temperature_c` reads first: the two
+    /// temperature nodes around it, every command and open fraction, both strokes, the
+    /// open grooves (φ = 1, where the shipped VSA rests) first. A comfort run on the
+    /// position-sensitive VSA reads most of these (its pistons cross the groove ends), and
+    /// solving them on the stepping thread cost about a sixth of a 30 s run's wall time.
+    /// A row the run reaches while it is being built is waited for ([`OnceLock`]).
+    fn prefetch_rows(self: std::sync::Arc<Self>, temperature_c: f64) {
+        let tu = self.coordinate(temperature_c);
+        let k = (tu as usize).min(self.nt.saturating_sub(2));
+        let nodes: Vec<usize> = if self.nt > 1 && tu > k as f64 {
+            vec![k, k + 1]
+        } else {
+            vec![tu.round() as usize]
+        };
+        let _ = std::thread::Builder::new()
+            .name("damper-rows".into())
+            .spawn(move || {
+                for j in (0..self.np).rev() {
+                    for m in (0..self.nc).rev() {
+                        for &kk in &nodes {
+                            for stroke in 0..2 {
+                                let _ = self.row(kk, stroke, m, j);
+                            }
+                        }
+                    }
+                }
+            });
+    }
+
     /// Command of node `m`.
     fn command_node(&self, m: usize) -> f64 {
         if self.nc > 1 {
@@ -477,6 +506,10 @@ impl TabulatedVsa {
 impl Damper for TabulatedVsa {
     fn name(&self) -> &str {
         self.exact.name()
+    }
+
+    fn prefetch(self: std::sync::Arc<Self>, temperature_c: f64) {
+        self.prefetch_rows(temperature_c);
     }
 
     #[inline]

@@ -291,6 +291,17 @@ impl RunSetup {
             scenario.exact_damper,
             &scenario.damper_heat,
         )?;
+        // The dampers' tables near the start temperature, on another core (with one core
+        // there is nobody to hand the work to).
+        if std::thread::available_parallelism().is_ok_and(|n| n.get() > 1) {
+            let mut started: Vec<&Arc<dyn Damper>> = Vec::new();
+            for d in &dampers {
+                if !started.iter().any(|s| Arc::ptr_eq(s, d)) {
+                    d.clone().prefetch(scenario.damper_heat.initial_oil_c);
+                    started.push(d);
+                }
+            }
+        }
         let damper_name = match &spec {
             Some(s) => damper_label(s),
             None => damper_label(&vehicle.corners[0].damper),
