@@ -166,3 +166,41 @@ fn same_seed_same_surface_other_seed_other_surface() {
     assert_eq!(line(&a, 0.3), line(&b, 0.3));
     assert_ne!(line(&a, 0.3), line(&c, 0.3));
 }
+
+/// Issue 23: tiles read back from the disk cache give the surface built without it, bit
+/// for bit (the reference: a surface that synthesises every tile itself), and a second
+/// surface of other parameters does not read the first one's tiles.
+#[test]
+fn the_disk_cache_gives_the_synthesised_surface_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let make = |class, seed, cache: Option<&std::path::Path>| {
+        Iso8608Surface::generate(class, seed, None, (0.01, 10.0), 4.0).with_tile_cache_dir(cache)
+    };
+    let points: Vec<(f64, f64)> = (0..400)
+        .map(|i| (-150.0 + 1.37 * f64::from(i), -1.9 + 0.0097 * f64::from(i)))
+        .collect();
+    let heights = |s: &Iso8608Surface| -> Vec<u64> {
+        points
+            .iter()
+            .map(|&(x, y)| s.height_m(x, y).to_bits())
+            .collect()
+    };
+    let reference = heights(&make(Iso8608Class::C, 21, None));
+    // Cold: builds and stores its tiles; warm: reads them.
+    assert_eq!(
+        heights(&make(Iso8608Class::C, 21, Some(dir.path()))),
+        reference
+    );
+    let stored = std::fs::read_dir(dir.path()).unwrap().count();
+    assert!(stored >= 3, "{stored} tiles stored");
+    assert_eq!(
+        heights(&make(Iso8608Class::C, 21, Some(dir.path()))),
+        reference
+    );
+    // Another seed and another class: their own tiles, not the first surface's.
+    for (class, seed) in [(Iso8608Class::C, 22), (Iso8608Class::D, 21)] {
+        let own = heights(&make(class, seed, None));
+        assert_ne!(own, reference);
+        assert_eq!(heights(&make(class, seed, Some(dir.path()))), own);
+    }
+}

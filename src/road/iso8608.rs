@@ -38,6 +38,7 @@
 //! tiles is the usual way to synthesise an unbounded stationary field in pieces; it is
 //! written here because no crate synthesises 2-D road surfaces.
 
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
@@ -186,6 +187,8 @@ struct Shared {
     along: Arc<dyn rustfft::Fft<f64>>,
     across: Arc<dyn rustfft::Fft<f64>>,
     cache: std::sync::Mutex<Cache>,
+    /// Where tiles are cached on disk ([`super::tile_cache`]), and this surface's key there.
+    disk: Option<(PathBuf, u64)>,
     /// A look-ahead segment is being built on another thread.
     prefetching: std::sync::atomic::AtomicBool,
 }
@@ -204,6 +207,28 @@ struct Cache {
 struct Segment {
     stride: usize,
     data: Vec<f32>,
+}
+
+/// The key of a surface's tiles in the disk cache: everything a tile's heights depend on
+/// (its index aside): the seed, the grid and every amplitude.
+fn disk_key(
+    seed: u64,
+    lines: usize,
+    hop: usize,
+    k_lo: usize,
+    amp: &[f64],
+    fill_amp: &[f64],
+) -> u64 {
+    let words = [
+        seed,
+        lines as u64,
+        hop as u64,
+        k_lo as u64,
+        fill_amp.len() as u64,
+    ]
+    .into_iter()
+    .chain(amp.iter().chain(fill_amp).map(|a| a.to_bits()));
+    super::tile_cache::key(words)
 }
 
 static NEXT_UID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
@@ -310,6 +335,8 @@ impl Iso8608Surface {
                 (c as f32, s as f32)
             })
             .collect();
+        let key = disk_key(seed, lines, hop, k_lo, &amp, &fill_amp);
+        let disk = super::tile_cache::dir().map(|d| (d.to_path_buf(), key));
         Self {
             class,
             seed,
@@ -329,10 +356,29 @@ impl Iso8608Surface {
                 fade,
                 along: planner.plan_fft_inverse(p),
                 across: planner.plan_fft_inverse(lines),
+                disk,
                 cache: std::sync::Mutex::new(Cache::default()),
                 prefetching: std::sync::atomic::AtomicBool::new(false),
             }),
         }
+    }
+
+    /// The same surface with its tiles cached in `dir` (`None`: not cached) instead of
+    /// the directory the environment names; for a surface none of whose tiles has been
+    /// built yet (a fresh one, not a clone).
+    pub fn with_tile_cache_dir(mut self, dir: Option<&Path>) -> Self {
+        if let Some(sh) = Arc::get_mut(&mut self.shared) {
+            let key = disk_key(
+                self.seed,
+                self.lines,
+                self.hop,
+                sh.k_lo,
+                &sh.amp,
+                &sh.fill_amp,
+            );
+            sh.disk = dir.map(|d| (d.to_path_buf(), key));
+        }
+        self
     }
 
     /// Length of one tile along x, m (two periods of the band's lowest frequency).
@@ -504,7 +550,19 @@ impl Iso8608Surface {
                 cache.tiles.push(e);
                 return tile;
             }
-            let tile = Arc::new(self.build_tile(t, &mut cache.work));
+            let len = 2 * self.lines * 2 * self.hop;
+            let tile = Arc::new(match &self.shared.disk {
+                Some((dir, key)) => {
+                    super::tile_cache::load(dir, *key, t, len).unwrap_or_else(|| {
+                        let built = self.build_tile(t, &mut cache.work);
+                        // A cache that cannot be written is no error: the tile is built again
+                        // next time.
+                        let _ = super::tile_cache::store(dir, *key, t, &built);
+                        built
+                    })
+                }
+                None => self.build_tile(t, &mut cache.work),
+            });
             if cache.tiles.len() >= TILE_CACHE {
                 cache.tiles.remove(0);
             }

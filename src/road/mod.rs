@@ -12,6 +12,7 @@ mod config;
 mod crg;
 mod iso8608;
 mod obstacle;
+pub mod tile_cache;
 
 /// Largest magnitude of a road height a file may give, m: roads lie within a few
 /// kilometres of sea level (the highest paved road is at about 5.8 km); a height of 1e6 m
