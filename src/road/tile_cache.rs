@@ -113,16 +113,22 @@ pub fn load(dir: &Path, key: u64, tile: i64, len: usize) -> Option<Vec<f32>> {
     if &h[..8] != MAGIC || word(0) != key || word(1) != tile as u64 || word(2) != len as u64 {
         return None;
     }
-    let mut bytes = vec![0u8; len * 4];
-    f.read_exact(&mut bytes).ok()?;
+    // In 64 kB pieces (no second copy of the tile in memory).
+    let mut data: Vec<f32> = Vec::with_capacity(len);
+    let mut buf = vec![0u8; 1 << 16];
+    while data.len() < len {
+        let n = (4 * (len - data.len())).min(buf.len());
+        f.read_exact(&mut buf[..n]).ok()?;
+        data.extend(
+            buf[..n]
+                .chunks_exact(4)
+                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+        );
+    }
     // Nothing after the heights.
     if f.read(&mut [0u8; 1]).ok()? != 0 {
         return None;
     }
-    let data: Vec<f32> = bytes
-        .chunks_exact(4)
-        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        .collect();
     (checksum(&data) == word(3)).then_some(data)
 }
 
