@@ -200,6 +200,16 @@ pub fn check_rest_state(
         let compressed = s_hi > bump || stroke.is_some_and(|(lo, _)| x_lo < lo);
         let extended = s_lo < -rebound || stroke.is_some_and(|(_, hi)| x_hi > hi);
         if compressed || extended {
+            // A corner thrown about past both ends: the side it went further past (wheel
+            // travel beyond solid, or damper travel beyond its stroke) is reported.
+            let both = compressed && extended;
+            let compressed = if both {
+                let past = |wheel: f64, damper: Option<f64>| wheel.max(damper.unwrap_or(0.0));
+                past(s_hi - bump, stroke.map(|(lo, _)| lo - x_lo))
+                    >= past(-rebound - s_lo, stroke.map(|(_, hi)| x_hi - hi))
+            } else {
+                compressed
+            };
             // The side it left its travel on, and how far it went.
             let (xs, ss) = if compressed {
                 (x_lo, s_hi)
@@ -243,7 +253,10 @@ pub fn check_rest_state(
                     mm(ss)
                 )
             };
-            let change = if compressed {
+            let change = if both {
+                // Which way the spring is off cannot be told from a wheel that hits both.
+                "The wheel was thrown between its jounce bumper and its rebound stop: check spring_preload_n (too high drives the wheel into the rebound stop, too low onto the jounce bumper), spring_rate_n_m and the damping"
+            } else if compressed {
                 "The spring holds too little of the corner's load: raise spring_preload_n or spring_rate_n_m (or lighten the corner)"
             } else {
                 "The spring pushes the wheel down harder than the corner's load holds it up: lower spring_preload_n"
@@ -747,6 +760,21 @@ mod rest_tests {
             .to_string();
         assert!(
             e.contains("did not come to rest") && e.contains("rebound stop"),
+            "{e}"
+        );
+        // One thrown past both ends in its last 0.5 s (a wheel driven through its rebound
+        // stop bounces onto its bumper too): which way the spring is off cannot be told,
+        // so neither "raise" nor "lower" is advised; the side it went further past (here
+        // the rebound stop, 20 mm against 1 mm) is the one reported.
+        let mut thrown = settled(-0.05, mid, false, 0.0);
+        thrown.ranges_m[0] = [(-0.058 - 0.020, 0.058 + 0.001), (mid - 0.05, mid + 0.05)];
+        let e = check_rest_state(&cfg, &d, &thrown).unwrap_err().to_string();
+        assert!(
+            e.contains("thrown between its jounce bumper and its rebound stop")
+                && e.contains("check spring_preload_n")
+                && !e.contains("raise spring_preload_n")
+                && !e.contains("lower spring_preload_n")
+                && e.contains("rebound stop 20.0 mm past solid"),
             "{e}"
         );
     }
