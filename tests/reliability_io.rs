@@ -75,6 +75,23 @@ fn stderr(o: &Output) -> String {
 }
 
 /// Expect a clear failure (no panic, no abort by a signal); its stderr.
+/// vsasim with `args` (shell words, from the repository root) under a file-size limit of
+/// `blocks` × 512 B, SIGXFSZ ignored, so that a write past the limit fails (EFBIG) as on a
+/// full disk instead of killing the process.
+fn with_file_size_limit(blocks: u32, args: &str, what: &str) -> Output {
+    let exe = env!("CARGO_BIN_EXE_vsasim");
+    let script = format!("ulimit -f {blocks}; trap '' XFSZ; exec '{exe}' {args}");
+    bounded_cmd(
+        Command::new("sh")
+            .arg("-c")
+            .arg(&script)
+            .current_dir(root()),
+        what,
+        120,
+    )
+    .0
+}
+
 fn refused(o: &Output, what: &str) -> String {
     let err = stderr(o);
     assert!(!o.status.success(), "{what} succeeded: {err}");
@@ -613,20 +630,14 @@ fn a_failed_suite_leaves_no_earlier_scenario_results() {
 #[test]
 fn a_full_disk_leaves_no_part_of_a_comparison() {
     let out = tempfile::tempdir().unwrap();
-    let exe = env!("CARGO_BIN_EXE_vsasim");
-    // 64 blocks of 512 B: comparison.md fits, a plot does not. SIGXFSZ ignored, so that
-    // the write fails (EFBIG) as on a full disk instead of killing the process.
-    let script = format!(
-        "ulimit -f 64; trap '' XFSZ; exec '{exe}' compare scenarios/quarter_car_bump.toml --set duration_s=0.5 --out '{}'",
-        out.path().display()
-    );
-    let (o, _) = bounded_cmd(
-        Command::new("sh")
-            .arg("-c")
-            .arg(&script)
-            .current_dir(root()),
+    // 64 blocks of 512 B: comparison.md fits, a plot does not.
+    let o = with_file_size_limit(
+        64,
+        &format!(
+            "compare scenarios/quarter_car_bump.toml --set duration_s=0.5 --out '{}'",
+            out.path().display()
+        ),
         "compare on a full disk",
-        120,
     );
     let err = refused(&o, "compare on a full disk");
     let left: Vec<PathBuf> = std::fs::read_dir(out.path())
@@ -728,24 +739,19 @@ fn a_pipe_as_an_input_is_refused_saying_how_to_pass_it() {
 /// tests.
 #[test]
 fn a_failed_output_write_names_the_file_and_the_cause() {
-    let exe = env!("CARGO_BIN_EXE_vsasim");
     // (file-size limit in 512-byte blocks, run length, the output that cannot be written)
     for (blocks, duration, file) in [
         (64, "3", "timeseries.csv"),
         (250, "0.5", "damper_fv_fl.png"),
     ] {
         let out = tempfile::tempdir().unwrap();
-        let script = format!(
-            "ulimit -f {blocks}; trap '' XFSZ; exec '{exe}' run scenarios/quarter_car_bump.toml --set duration_s={duration} --out '{}'",
-            out.path().display()
-        );
-        let (o, _) = bounded_cmd(
-            Command::new("sh")
-                .arg("-c")
-                .arg(&script)
-                .current_dir(root()),
+        let o = with_file_size_limit(
+            blocks,
+            &format!(
+                "run scenarios/quarter_car_bump.toml --set duration_s={duration} --out '{}'",
+                out.path().display()
+            ),
             &format!("run with {file} beyond the limit"),
-            120,
         );
         let err = refused(&o, file);
         let dest = out.path().join(file);

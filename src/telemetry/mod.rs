@@ -2565,11 +2565,9 @@ mod tests {
 
 #[cfg(test)]
 mod damper_drawing_tests {
-    use std::sync::Arc;
-
-    use crate::damper::{Damper, Linear};
+    use crate::damper::DamperSpec;
     use crate::road::RoadModel;
-    use crate::sim::start_pose;
+    use crate::sim::{build_dampers, start_pose};
     use crate::vehicle::{VehicleConfig, VehicleWorld};
 
     /// Issue 24: each damper is drawn at the wheel it serves. The hardpoints are in the
@@ -2583,16 +2581,7 @@ mod damper_drawing_tests {
         for vehicle in ["compact_sedan", "quarter_car"] {
             let cfg = VehicleConfig::load(&root.join(format!("vehicles/{vehicle}/vehicle.toml")))
                 .unwrap();
-            let dampers: Vec<Arc<dyn Damper>> = cfg
-                .corners
-                .iter()
-                .map(|_| {
-                    Arc::new(Linear {
-                        name: "linear".into(),
-                        coefficient_n_s_m: 3000.0,
-                    }) as Arc<dyn Damper>
-                })
-                .collect();
+            let dampers = build_dampers(&cfg, Some(&DamperSpec::Linear(3000.0)), false).unwrap();
             let road = RoadModel::flat();
             let world = VehicleWorld::new(cfg.clone(), dampers, start_pose(&cfg, &road, 0.0), 1e-3);
             let chassis = world.link_pose(&cfg.chassis_link).unwrap();
