@@ -21,6 +21,7 @@ pub mod control;
 pub mod damper;
 pub mod driver;
 pub mod input;
+pub mod integration;
 pub mod kinematics;
 pub mod metrics;
 pub mod output;

@@ -249,18 +249,24 @@ fn add_and_mixed_filter_as_savaresi_and_spelta_show() {
     assert!(max(&sh_v[..5]) < 0.9 * max(&add_v[..5]));
 }
 
-/// Checks at every step that no damper adds energy: hydraulic force (gas excluded) times
-/// the damper's velocity, `damper_power_w`, is never below zero (1e-9 W of rounding).
+/// Checks at every step that no damper pushes with its motion: hydraulic force (gas
+/// excluded) times the velocity it was computed from is never below zero (1e-9 W of
+/// rounding); and that over the run the dampers took energy out (`damper_power_w`, the
+/// work over each step, may dip below zero in a step the stroke reverses in).
 struct Passivity {
     steps: usize,
     worst_w: f64,
     semi_active_steps: usize,
+    /// Σ damper_power_w over steps and corners (× dt: J).
+    energy_j: f64,
 }
 
 impl Observer for Passivity {
     fn observe_step(&mut self, s: &Sample, _w: &VehicleWorld) -> anyhow::Result<()> {
         for c in &s.corners {
-            self.worst_w = self.worst_w.min(c.damper_power_w);
+            let hydraulic = c.damper.force_n - c.damper.gas_force_n;
+            self.worst_w = self.worst_w.min(hydraulic * c.damper_velocity_m_s);
+            self.energy_j += c.damper_power_w;
             if c.control.is_some() {
                 self.semi_active_steps += 1;
             }
@@ -277,6 +283,7 @@ fn passivity_of(scenario: &str, damper: &str, sets: &[String]) -> Passivity {
         steps: 0,
         worst_w: 0.0,
         semi_active_steps: 0,
+        energy_j: 0.0,
     };
     run(&setup, &mut [&mut p], false).unwrap();
     p
@@ -299,6 +306,7 @@ fn semi_active_dampers_never_add_energy_in_comfort_and_handling_runs() {
             );
             assert!(p.steps > 2000 && p.semi_active_steps == 4 * p.steps);
             assert!(p.worst_w >= -1e-9, "{law} {sc}: {} W", p.worst_w);
+            assert!(p.energy_j > 0.0, "{law} {sc}: Σ power {} W", p.energy_j);
         }
     }
 }
@@ -326,6 +334,7 @@ proptest! {
             ],
         );
         prop_assert!(p.worst_w >= -1e-9, "{} W", p.worst_w);
+        prop_assert!(p.energy_j > 0.0, "Σ power {} W", p.energy_j);
     }
 
     /// Passivity of the damper itself over its whole input range: hydraulic force

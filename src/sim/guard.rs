@@ -5,7 +5,8 @@
 //! Two layers:
 //! - before the run, [`check_step_stability`]: the step against each corner's stiffest,
 //!   most damped mode (wheel hop on the tyre, spring, anti-roll bar and bump stop, with the
-//!   damper's steepest slope), for the explicit force integration used here;
+//!   damper's steepest slope), for the force integration used here
+//!   ([`crate::integration`]);
 //! - every step, [`Guard::check`]: bounds no physical run reaches — chassis acceleration
 //!   beyond 30 g, tyre or suspension force beyond ten times the vehicle's weight, wheel
 //!   circumferential speed far beyond the vehicle's, vehicle speed far beyond the program's,
@@ -19,9 +20,12 @@ use crate::vehicle::{VehicleConfig, VehicleError, VehicleWorld};
 use super::Sample;
 use super::statics::subtree_mass;
 
-/// (ω·dt)² + 2·(c/m)·dt allowed: a quarter of the stability limit 4 of the symplectic
-/// Euler step with explicit damping (phase error of a few per cent at the limit).
-pub const STABILITY_MARGIN: f64 = 1.0;
+/// [`crate::integration::stability_value`] allowed: half its stability limit 4. The
+/// linearisation already stacks the worst of each term (the bump stop at its progressive
+/// rate with the tyre, spring and bar; the damper's steepest slope), so the factor 2 is for
+/// what a linearisation misses; how accurate a step is, is the convergence study's to tell
+/// (`vsasim converge`), not this check's.
+pub const STABILITY_MARGIN: f64 = 0.5 * crate::integration::STABILITY_LIMIT;
 
 /// Chassis acceleration no vehicle run reaches without a crash, m/s² (30 g).
 pub const MAX_CHASSIS_ACCEL_M_S2: f64 = 30.0 * 9.81;
@@ -63,16 +67,6 @@ pub fn damper_max_slope_n_s_m(d: &dyn Damper, position_m: f64) -> f64 {
     c
 }
 
-/// Largest step with (ω·dt)² + 2·(c/m)·dt ≤ `margin`, s.
-pub fn max_stable_dt_s(omega_rad_s: f64, damping_rate_1_s: f64, margin: f64) -> f64 {
-    let a = omega_rad_s * omega_rad_s;
-    let b = 2.0 * damping_rate_1_s;
-    if a <= 0.0 {
-        return if b > 0.0 { margin / b } else { f64::INFINITY };
-    }
-    (-b + (b * b + 4.0 * a * margin).sqrt()) / (2.0 * a)
-}
-
 /// Check `dt_s` against each corner's wheel-hop mode; the error names the corner, the
 /// mode, the largest step that works and the keys that set the mode.
 pub fn check_step_stability(
@@ -103,7 +97,7 @@ pub fn check_step_stability(
         let c_total = c.tire.vertical_damping_n_s_m + c_damper * mr2;
         let omega = (k / m).sqrt();
         let rate = c_total / m;
-        let value = (omega * dt_s).powi(2) + 2.0 * rate * dt_s;
+        let value = crate::integration::stability_value(omega, rate, dt_s);
         if value.is_nan() || value > STABILITY_MARGIN {
             return Err(VehicleError::StepTooLarge {
                 corner: c.id.as_str().to_string(),
@@ -113,7 +107,7 @@ pub fn check_step_stability(
                 dt_s,
                 value,
                 margin: STABILITY_MARGIN,
-                max_dt_s: max_stable_dt_s(omega, rate, STABILITY_MARGIN),
+                max_dt_s: crate::integration::max_step_for_s(omega, rate, STABILITY_MARGIN),
                 keys: format!(
                     "the tyre's vertical_stiffness_n_m ({:.3e} N/m) and vertical_damping_n_s_m ({:.3e} N·s/m) in {}, the spring and stop rates of corner {}, and the damper (steepest slope {:.3e} N·s/m)",
                     c.tire.vertical_stiffness_n_m,
@@ -324,34 +318,5 @@ impl Guard {
             );
         }
         Ok((joint.to_string(), err))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Reference: the symplectic Euler recursion of a damped oscillator, iterated; it must
-    /// stay bounded exactly when (ω·dt)² + 2·(c/m)·dt < 4 (its Jury criterion).
-    fn grows(omega: f64, rate: f64, dt: f64) -> bool {
-        let (mut x, mut v) = (1.0f64, 0.0f64);
-        for _ in 0..20_000 {
-            v += dt * (-omega * omega * x - rate * v);
-            x += dt * v;
-        }
-        let e = x.abs() + v.abs() / omega;
-        e.is_nan() || e >= 1e3
-    }
-
-    #[test]
-    fn the_stability_bound_matches_the_iterated_recursion() {
-        for (omega, rate) in [(70.0, 20.0), (5000.0, 0.0), (300.0, 400.0), (10.0, 2000.0)] {
-            let dt4 = max_stable_dt_s(omega, rate, 4.0);
-            assert!(!grows(omega, rate, 0.98 * dt4), "ω {omega} c/m {rate}");
-            assert!(grows(omega, rate, 1.02 * dt4), "ω {omega} c/m {rate}");
-            let dt1 = max_stable_dt_s(omega, rate, 1.0);
-            let v = (omega * dt1).powi(2) + 2.0 * rate * dt1;
-            assert!((v - 1.0).abs() < 1e-9);
-        }
     }
 }

@@ -119,7 +119,11 @@ pub struct CornerOutput {
     /// The tyre's force on the wheel, world, N: `tire.fx_n` along the wheel's heading and
     /// `tire.fy_n` across it (both in the road plane), `tire.fz_n` along the road's normal.
     pub tire_force_w_n: [f64; 3],
-    /// Power dissipated by the damper (hydraulic force × velocity), W.
+    /// Power the damper took out of the motion over the last step, W: the hydraulic force
+    /// held over that step times the step's stroke rate (the work the integrator did, so
+    /// that heat and energy balance; [`crate::integration`]). The force opposes the
+    /// velocity it is computed from (`damper_velocity_m_s`), but a step in which the
+    /// stroke reverses can return a little work.
     pub damper_power_w: f64,
     /// The semi-active controller's step (valve command and area, demanded and achieved
     /// force, its estimates); `None` for a passive damper.
@@ -218,6 +222,10 @@ struct Corner {
     /// The chassis' velocity at the suspension's anchor at the last step (the
     /// accelerometer's motion), world, m/s.
     prev_anchor_velocity_w: Option<DVec3>,
+    /// The suspension joint's rate and the damper's dissipative force at the last step
+    /// (the second-order rate, and the work that step's force did over it).
+    prev_joint_rate_m_s: Option<f64>,
+    prev_damper_force_n: Option<f64>,
     /// The damper's own oil temperature (without the heat model), °C.
     own_oil_c: f64,
 }
@@ -456,6 +464,8 @@ impl VehicleWorld {
                         .semi_active()
                         .map(|s| crate::control::CornerController::new(s, i as u64)),
                     prev_anchor_velocity_w: None,
+                    prev_joint_rate_m_s: None,
+                    prev_damper_force_n: None,
                     own_oil_c: damper.evaluate(center, 0.0).oil_temperature_c,
                 }
             })
@@ -683,9 +693,13 @@ impl VehicleWorld {
         let w1 = bodies[b1].angvel();
         // The relative velocity of the joint's two frames (body 2's at its origin, where
         // the URDF puts the child frame): not `linvel()`, the centre-of-mass velocity.
-        let qd = (bodies[b2].velocity_at_point(p2) - bodies[b1].velocity_at_point(anchor))
+        let qd_step = (bodies[b2].velocity_at_point(p2) - bodies[b1].velocity_at_point(anchor))
             .dot(axis)
             + (p2 - anchor).dot(w1.cross(axis));
+        // `qd_step` is the rate over the last step (t − dt/2 in the symplectic Euler's
+        // staggering); the forces need the rate at t, where the travel is.
+        let qd =
+            crate::integration::rate_at_step_end(qd_step, c.prev_joint_rate_m_s.replace(qd_step));
         // Wheel travel s (vertical, bump +), its rate, and what the spring and damper see:
         // their lengths from design and their motion ratios (constant for a slider; from
         // the linkage's table for a corner that follows its hardpoints).
@@ -716,6 +730,7 @@ impl VehicleWorld {
         c.wheel_pose = c.compute_wheel_frame();
         let x_d = c.damper_center_m + cfg.piston_offset_m - damper_stroke;
         let v_d = -mr_d * sd;
+        let v_d_step = -mr_d * qd_step * per_joint;
         let (ds, control) = match &mut c.control {
             // Stage 2a, `semi_active_control`: the corner's true motion to the sensors;
             // the controller's valve position sets the damper's force.
@@ -768,7 +783,13 @@ impl VehicleWorld {
             spring_force_n: spring,
             stop_force_n: stop,
             suspension_force_n: f_travel,
-            damper_power_w: (ds.force_n - ds.gas_force_n) * v_d,
+            // The work the last step's force did over the last step: what the integrator
+            // took out of the motion (the force at t times the rate at t would count the
+            // rate's correction as work).
+            damper_power_w: c
+                .prev_damper_force_n
+                .replace(ds.force_n - ds.gas_force_n)
+                .map_or((ds.force_n - ds.gas_force_n) * v_d, |f| f * v_d_step),
             control,
             ..CornerOutput::default()
         };
