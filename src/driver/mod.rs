@@ -322,25 +322,49 @@ impl Path {
         (best.0, best.2)
     }
 
-    /// Heading of the path at segment `i`, rad.
+    /// Heading of the path's segment `i`, rad.
     pub fn heading_rad(&self, i: usize) -> f64 {
         let i = i.min(self.points.len() - 2);
         let (a, b) = (self.points[i], self.points[i + 1]);
         (b.1 - a.1).atan2(b.0 - a.0)
     }
 
-    /// Curvature of the path `ahead_m` of arc length beyond segment `i` (left positive),
-    /// 1/m: the heading change over ±1 m of arc.
-    pub fn curvature_ahead(&self, i: usize, ahead_m: f64) -> f64 {
-        let at = |s: f64| {
-            let j = self
-                .s_m
-                .partition_point(|&v| v < s)
-                .clamp(1, self.points.len() - 1);
-            self.heading_rad(j - 1)
+    /// Arc length of the foot of (x, y) on segment `i` (clamped to the segment), m.
+    pub fn arc_on_segment_m(&self, i: usize, x: f64, y: f64) -> f64 {
+        let i = i.min(self.points.len() - 2);
+        let (a, b) = (self.points[i], self.points[i + 1]);
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let t = (((x - a.0) * dx + (y - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+        self.s_m[i] + t * (self.s_m[i + 1] - self.s_m[i])
+    }
+
+    /// Heading of the path at arc length `s_m`, rad, continuous along the path: each
+    /// vertex carries the mean of its two segments' headings and the heading runs linearly
+    /// between vertices. The segments' own headings are piecewise constant, and a driver
+    /// fed them sees its heading error jump by a segment's turn at every path point (a
+    /// sawtooth steering chatter at the rate the car passes points).
+    pub fn heading_at_arc_rad(&self, s_m: f64) -> f64 {
+        let n = self.points.len();
+        let j = self.s_m.partition_point(|&v| v <= s_m).clamp(1, n - 1) - 1;
+        let vertex = |k: usize| {
+            let h = self.heading_rad(k.min(n - 2));
+            if k == 0 || k >= n - 1 {
+                h
+            } else {
+                let before = self.heading_rad(k - 1);
+                before + 0.5 * wrap_pi(h - before)
+            }
         };
-        let s = self.s_m[i.min(self.s_m.len() - 1)] + ahead_m;
-        wrap_pi(at(s + 1.0) - at(s - 1.0)) / 2.0
+        let (h0, h1) = (vertex(j), vertex(j + 1));
+        let len = self.s_m[j + 1] - self.s_m[j];
+        let f = ((s_m - self.s_m[j]) / len).clamp(0.0, 1.0);
+        wrap_pi(h0 + f * wrap_pi(h1 - h0))
+    }
+
+    /// Curvature of the path at arc length `s_m` (left positive), 1/m: the heading change
+    /// over ±1 m of arc.
+    pub fn curvature_at_arc(&self, s_m: f64) -> f64 {
+        wrap_pi(self.heading_at_arc_rad(s_m + 1.0) - self.heading_at_arc_rad(s_m - 1.0)) / 2.0
     }
 
     /// The point `ahead_m` of arc length beyond segment `i`.
@@ -664,8 +688,9 @@ pub fn preview_stanley_rad(
     let (i, dev) = path.nearest(front_axle_xy.0, front_axle_xy.1, state.index);
     state.index = i;
     state.deviation_m = dev;
-    let kappa = path.curvature_ahead(i, preview_s * speed_m_s);
-    let e_psi = wrap_pi(path.heading_rad(i) - yaw_rad);
+    let s = path.arc_on_segment_m(i, front_axle_xy.0, front_axle_xy.1);
+    let kappa = path.curvature_at_arc(s + preview_s * speed_m_s);
+    let e_psi = wrap_pi(path.heading_at_arc_rad(s) - yaw_rad);
     (wheelbase_m * kappa).atan() + e_psi - (gain_1_s * dev / speed_m_s.max(1.0)).atan()
 }
 
@@ -694,6 +719,39 @@ pub fn pure_pursuit_rad(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Reference: a circle of radius 15 m (the tightest shipped bend) through points 1 m
+    /// apart, whose exact tangent at arc length s is s/R + π/2. The interpolated heading
+    /// follows it within a hundredth of a segment's turn between the points (the
+    /// segments' own headings are off by up to half a turn, 1.9°), moves by no more than
+    /// its share of a turn per centimetre (no jump at the points), and the curvature is 1/R.
+    #[test]
+    fn the_path_heading_is_continuous_and_follows_a_circle() {
+        let r = 15.0;
+        let pts: Vec<(f64, f64)> = (0..=60)
+            .map(|k| {
+                let a = f64::from(k) / r;
+                (r * a.cos(), r * a.sin())
+            })
+            .collect();
+        let path = Path::new("circle", pts);
+        let turn = 1.0 / r;
+        let mut prev = path.heading_at_arc_rad(2.0);
+        for k in 201..5800 {
+            let s = f64::from(k) * 0.01;
+            let h = path.heading_at_arc_rad(s);
+            // The points sit on the circle, so arc length along the chords is a hair
+            // shorter than along the arc: compare at the chord position's angle.
+            let j = path.s_m.partition_point(|&v| v <= s) - 1;
+            let f = (s - path.s_m[j]) / (path.s_m[j + 1] - path.s_m[j]);
+            let exact = (j as f64 + f) / r + std::f64::consts::FRAC_PI_2;
+            assert!(wrap_pi(h - exact).abs() < 0.01 * turn, "s {s}: {h} against {exact}");
+            assert!(wrap_pi(h - prev).abs() < 0.011 * turn * 1.001, "jump at s {s}");
+            prev = h;
+            let kappa = path.curvature_at_arc(s);
+            assert!((kappa * r - 1.0).abs() < 1e-3, "s {s}: κ {kappa}");
+        }
+    }
 
     /// The slowly increasing steer ramps at its rate in its direction, holds the angle
     /// from the step where the (filtered) lateral acceleration reaches its threshold, and
