@@ -355,6 +355,8 @@ fn an_interrupted_run_leaves_only_partial_files_and_the_next_run_clears_them() {
             "--set",
             "duration_s=600",
             "--set",
+            "dt_s=0.001",
+            "--set",
             "csv_rate_hz=1000",
             "--out",
             o,
@@ -446,10 +448,11 @@ fn an_unreachable_viewer_does_not_lose_the_metrics() {
 
 #[test]
 fn memory_is_bounded_whatever_the_duration() {
-    // A 60 s quarter-car run: 60,000 steps streamed into the metrics, the record capped.
+    // A 60 s quarter-car run at 1 ms: 60,000 steps streamed into the metrics, the
+    // record capped.
     let sc = Scenario::load(
         &root().join("scenarios/quarter_car_iso_c.toml"),
-        &["duration_s=60".into()],
+        &["duration_s=60".into(), "dt_s=0.001".into()],
     )
     .unwrap();
     let setup = RunSetup::load(sc, None).unwrap();

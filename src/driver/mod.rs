@@ -745,8 +745,14 @@ mod tests {
             let j = path.s_m.partition_point(|&v| v <= s) - 1;
             let f = (s - path.s_m[j]) / (path.s_m[j + 1] - path.s_m[j]);
             let exact = (j as f64 + f) / r + std::f64::consts::FRAC_PI_2;
-            assert!(wrap_pi(h - exact).abs() < 0.01 * turn, "s {s}: {h} against {exact}");
-            assert!(wrap_pi(h - prev).abs() < 0.011 * turn * 1.001, "jump at s {s}");
+            assert!(
+                wrap_pi(h - exact).abs() < 0.01 * turn,
+                "s {s}: {h} against {exact}"
+            );
+            assert!(
+                wrap_pi(h - prev).abs() < 0.011 * turn * 1.001,
+                "jump at s {s}"
+            );
             prev = h;
             let kappa = path.curvature_at_arc(s);
             assert!((kappa * r - 1.0).abs() < 1e-3, "s {s}: κ {kappa}");

@@ -980,7 +980,9 @@ impl VehicleWorld {
         });
         let (dv, dw) = match linkage {
             Some((axis, v_rate, w_rate, per_joint)) => {
-                let sd = co.suspension_velocity_m_s;
+                // The travel's rate over the last step, as the body velocities it adds to
+                // (not the rate at the step's end the damper uses).
+                let sd = c.prev_joint_rate_m_s.unwrap_or(0.0) * per_joint;
                 (v_rate * sd - axis * (sd / per_joint), w_rate * sd)
             }
             None => (DVec3::ZERO, DVec3::ZERO),
