@@ -1,6 +1,6 @@
 //! The dampers' thermal state in vehicle runs, against conservation of energy: with
 //! convection off, the heat stored in oil and tubes, C·ΔT, equals the work the damper
-//! absorbed, ∫F·v dt from the time series, less the gas spring's (conservative) work,
+//! absorbed, each step's force times its displacement from the time series, less the gas spring's (conservative) work,
 //! written out here from the polytropic law. With convection on, the heat the model
 //! books as rejected equals Newton cooling integrated from its own temperature history.
 
@@ -44,16 +44,14 @@ fn adiabatic_damper_stores_the_work_it_absorbs() {
     ]);
     let (h, rows) = csv(&dir.path().join("timeseries.csv"));
     let col = |n: &str| h.iter().position(|c| c == n).unwrap();
-    let (t, f, v, x, temp) = (
-        col("time_s"),
+    let (f, x, temp) = (
         col("fl_damper_force_n"),
-        col("fl_damper_velocity_m_s"),
         col("fl_damper_position_m"),
         col("fl_oil_temp_c"),
     );
-    // Work absorbed, rectangle rule on every step (the CSV holds every step at 1 kHz).
-    let dt = rows[1][t] - rows[0][t];
-    let work: f64 = rows.iter().map(|r| r[f] * r[v] * dt).sum();
+    // Work absorbed: each step's force over the displacement it was held for (the CSV
+    // holds every step at 1 kHz), which is what the integrator took out of the motion.
+    let work: f64 = rows.windows(2).map(|w| w[0][f] * (w[1][x] - w[0][x])).sum();
     // The gas spring's work, from the polytropic law: ∫ F_gas dx = −∫ p_gauge A_g dx.
     let p = params();
     let a_g = std::f64::consts::PI * p.rod_diameter_m.powi(2) / 4.0;
@@ -70,16 +68,12 @@ fn adiabatic_damper_stores_the_work_it_absorbs() {
             / (g.charge_temperature_c + 273.15)
             - ATMOSPHERIC_PRESSURE_PA
     };
-    let mut prev_temp = 20.0;
+    // Each row's force used the temperature at its step's start (the row before's).
     let gas_work: f64 = rows
-        .iter()
-        .map(|r| {
-            // The step's force used the temperature at its start.
-            let w = -p_gauge(r[x], prev_temp) * a_g * r[v] * dt;
-            prev_temp = r[temp];
-            w
-        })
-        .sum();
+        .windows(3)
+        .map(|w| -p_gauge(w[1][x], w[0][temp]) * a_g * (w[2][x] - w[1][x]))
+        .sum::<f64>()
+        - p_gauge(rows[0][x], 20.0) * a_g * (rows[1][x] - rows[0][x]);
     let dissipated = work - gas_work;
     let m = json_file(&dir.path().join("metrics.json"));
     let c = &m["damper"]["corners"]["fl"];

@@ -20,12 +20,9 @@ use crate::vehicle::{VehicleConfig, VehicleError, VehicleWorld};
 use super::Sample;
 use super::statics::subtree_mass;
 
-/// [`crate::integration::stability_value`] allowed: half its stability limit 4. The
-/// linearisation already stacks the worst of each term (the bump stop at its progressive
-/// rate with the tyre, spring and bar; the damper's steepest slope), so the factor 2 is for
-/// what a linearisation misses; how accurate a step is, is the convergence study's to tell
-/// (`vsasim converge`), not this check's.
-pub const STABILITY_MARGIN: f64 = 0.5 * crate::integration::STABILITY_LIMIT;
+/// [`crate::integration::stability_value`] allowed: a quarter of its stability limit 4
+/// (phase error of a few per cent at the limit).
+pub const STABILITY_MARGIN: f64 = 0.25 * crate::integration::STABILITY_LIMIT;
 
 /// Chassis acceleration no vehicle run reaches without a crash, m/s² (30 g).
 pub const MAX_CHASSIS_ACCEL_M_S2: f64 = 30.0 * 9.81;

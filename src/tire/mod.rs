@@ -666,8 +666,8 @@ pub struct TireState {
     pub v_m: f64,
     /// Radial deflection at the last step, m.
     pub deflection_m: f64,
-    /// Radial deflection rate over the last step (backward difference), m/s.
-    pub deflection_step_rate_m_s: Option<f64>,
+    /// Radial deflection rates over the last steps (backward differences), m/s.
+    pub deflection_rates: crate::integration::StepRates,
 }
 
 /// Kinematics of one wheel at the contact, in the contact frame.
@@ -715,10 +715,7 @@ pub struct TireForces {
 pub fn step(p: &TireParams, state: &mut TireState, k: &ContactKinematics, dt_s: f64) -> TireForces {
     let defl = k.deflection_m;
     let step_rate = (defl - state.deflection_m) / dt_s;
-    let rate = crate::integration::rate_at_step_end(
-        step_rate,
-        state.deflection_step_rate_m_s.replace(step_rate),
-    );
+    let rate = state.deflection_rates.rate_at_step_end(step_rate);
     state.deflection_m = defl;
     let fz = if defl > 0.0 {
         (p.radial_spring_force_n(defl) + p.vertical_damping_n_s_m * rate).max(0.0)

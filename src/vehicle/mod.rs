@@ -73,7 +73,7 @@ pub enum VehicleError {
     },
     /// The time step cannot integrate a mode of the vehicle stably.
     #[error(
-        "{corner}: dt_s = {dt_s} s is too large for the {mode} (natural frequency {omega_rad_s:.0} rad/s, damping rate c/m = {damping_rate_1_s:.0} 1/s): the force integration needs (ω·dt)² + 4·(c/m)·dt ≤ {margin} (half its stability limit) and gets {value:.3}; set dt_s ≤ {max_dt_s:.2e} s, or check {keys}"
+        "{corner}: dt_s = {dt_s} s is too large for the {mode} (natural frequency {omega_rad_s:.0} rad/s, damping rate c/m = {damping_rate_1_s:.0} 1/s): the force integration needs (ω·dt)² + 2·(c/m)·dt ≤ {margin} and gets {value:.3}; set dt_s ≤ {max_dt_s:.2e} s, or check {keys}"
     )]
     StepTooLarge {
         /// Corner.
@@ -86,7 +86,7 @@ pub enum VehicleError {
         damping_rate_1_s: f64,
         /// The step, s.
         dt_s: f64,
-        /// (ω·dt)² + 4·(c/m)·dt ([`crate::integration::stability_value`]).
+        /// (ω·dt)² + 2·(c/m)·dt ([`crate::integration::stability_value`]).
         value: f64,
         /// Its allowed maximum.
         margin: f64,

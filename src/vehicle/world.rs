@@ -224,7 +224,7 @@ struct Corner {
     prev_anchor_velocity_w: Option<DVec3>,
     /// The suspension joint's rate and the damper's dissipative force at the last step
     /// (the second-order rate, and the work that step's force did over it).
-    prev_joint_rate_m_s: Option<f64>,
+    joint_rates: crate::integration::StepRates,
     prev_damper_force_n: Option<f64>,
     /// The damper's own oil temperature (without the heat model), °C.
     own_oil_c: f64,
@@ -464,7 +464,7 @@ impl VehicleWorld {
                         .semi_active()
                         .map(|s| crate::control::CornerController::new(s, i as u64)),
                     prev_anchor_velocity_w: None,
-                    prev_joint_rate_m_s: None,
+                    joint_rates: crate::integration::StepRates::default(),
                     prev_damper_force_n: None,
                     own_oil_c: damper.evaluate(center, 0.0).oil_temperature_c,
                 }
@@ -698,8 +698,7 @@ impl VehicleWorld {
             + (p2 - anchor).dot(w1.cross(axis));
         // `qd_step` is the rate over the last step (t − dt/2 in the symplectic Euler's
         // staggering); the forces need the rate at t, where the travel is.
-        let qd =
-            crate::integration::rate_at_step_end(qd_step, c.prev_joint_rate_m_s.replace(qd_step));
+        let qd = c.joint_rates.rate_at_step_end(qd_step);
         // Wheel travel s (vertical, bump +), its rate, and what the spring and damper see:
         // their lengths from design and their motion ratios (constant for a slider; from
         // the linkage's table for a corner that follows its hardpoints).
@@ -982,7 +981,7 @@ impl VehicleWorld {
             Some((axis, v_rate, w_rate, per_joint)) => {
                 // The travel's rate over the last step, as the body velocities it adds to
                 // (not the rate at the step's end the damper uses).
-                let sd = c.prev_joint_rate_m_s.unwrap_or(0.0) * per_joint;
+                let sd = c.joint_rates.last_step_rate().unwrap_or(0.0) * per_joint;
                 (v_rate * sd - axis * (sd / per_joint), w_rate * sd)
             }
             None => (DVec3::ZERO, DVec3::ZERO),
