@@ -310,8 +310,7 @@ impl Path {
             }
             let (a, b) = (self.points[i], self.points[i + 1]);
             let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-            let l2 = dx * dx + dy * dy;
-            let t = (((x - a.0) * dx + (y - a.1) * dy) / l2).clamp(0.0, 1.0);
+            let t = self.segment_foot(i, x, y);
             let (px, py) = (a.0 + t * dx, a.1 + t * dy);
             let d2 = (x - px).powi(2) + (y - py).powi(2);
             if d2 < best.1 {
@@ -329,13 +328,17 @@ impl Path {
         (b.1 - a.1).atan2(b.0 - a.0)
     }
 
+    /// Where the foot of (x, y) lies on segment `i`, as a fraction of it in [0, 1].
+    fn segment_foot(&self, i: usize, x: f64, y: f64) -> f64 {
+        let (a, b) = (self.points[i], self.points[i + 1]);
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        (((x - a.0) * dx + (y - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0)
+    }
+
     /// Arc length of the foot of (x, y) on segment `i` (clamped to the segment), m.
     pub fn arc_on_segment_m(&self, i: usize, x: f64, y: f64) -> f64 {
         let i = i.min(self.points.len() - 2);
-        let (a, b) = (self.points[i], self.points[i + 1]);
-        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-        let t = (((x - a.0) * dx + (y - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
-        self.s_m[i] + t * (self.s_m[i + 1] - self.s_m[i])
+        self.s_m[i] + self.segment_foot(i, x, y) * (self.s_m[i + 1] - self.s_m[i])
     }
 
     /// Heading of the path at arc length `s_m`, rad, continuous along the path: each

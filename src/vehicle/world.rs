@@ -222,8 +222,8 @@ struct Corner {
     /// The chassis' velocity at the suspension's anchor at the last step (the
     /// accelerometer's motion), world, m/s.
     prev_anchor_velocity_w: Option<DVec3>,
-    /// The suspension joint's rate and the damper's dissipative force at the last step
-    /// (the second-order rate, and the work that step's force did over it).
+    /// The suspension joint's rates over the last steps (for the rate at the step's end)
+    /// and the damper's dissipative force at the last step (for the work it did over it).
     joint_rates: crate::integration::StepRates,
     prev_damper_force_n: Option<f64>,
     /// The damper's own oil temperature (without the heat model), °C.
@@ -773,6 +773,7 @@ impl VehicleWorld {
         let f_axis = f_travel * per_joint;
         bodies[b2].add_force_at_point(axis * f_axis, p2, true);
         bodies[b1].add_force_at_point(-axis * f_axis, p2, true);
+        let hydraulic_n = ds.force_n - ds.gas_force_n;
         let co = CornerOutput {
             suspension_travel_m: s,
             suspension_velocity_m_s: sd,
@@ -787,8 +788,8 @@ impl VehicleWorld {
             // rate's correction as work).
             damper_power_w: c
                 .prev_damper_force_n
-                .replace(ds.force_n - ds.gas_force_n)
-                .map_or((ds.force_n - ds.gas_force_n) * v_d, |f| f * v_d_step),
+                .replace(hydraulic_n)
+                .map_or(hydraulic_n * v_d, |f| f * v_d_step),
             control,
             ..CornerOutput::default()
         };
