@@ -187,8 +187,10 @@ struct Shared {
     along: Arc<dyn rustfft::Fft<f64>>,
     across: Arc<dyn rustfft::Fft<f64>>,
     cache: std::sync::Mutex<Cache>,
-    /// Where tiles are cached on disk ([`super::tile_cache`]), and this surface's key there.
-    disk: Option<(PathBuf, u64)>,
+    /// Where tiles are cached on disk ([`super::tile_cache`]; `None`: not cached).
+    disk_dir: Option<PathBuf>,
+    /// This surface's key in that cache ([`disk_key`]).
+    disk_key: u64,
     /// A look-ahead segment is being built on another thread.
     prefetching: std::sync::atomic::AtomicBool,
 }
@@ -336,7 +338,7 @@ impl Iso8608Surface {
             })
             .collect();
         let key = disk_key(seed, lines, hop, k_lo, &amp, &fill_amp);
-        let disk = super::tile_cache::dir().map(|d| (d.to_path_buf(), key));
+        let disk_dir = super::tile_cache::dir().map(Path::to_path_buf);
         Self {
             class,
             seed,
@@ -356,7 +358,8 @@ impl Iso8608Surface {
                 fade,
                 along: planner.plan_fft_inverse(p),
                 across: planner.plan_fft_inverse(lines),
-                disk,
+                disk_dir,
+                disk_key: key,
                 cache: std::sync::Mutex::new(Cache::default()),
                 prefetching: std::sync::atomic::AtomicBool::new(false),
             }),
@@ -368,15 +371,7 @@ impl Iso8608Surface {
     /// built yet (a fresh one, not a clone).
     pub fn with_tile_cache_dir(mut self, dir: Option<&Path>) -> Self {
         if let Some(sh) = Arc::get_mut(&mut self.shared) {
-            let key = disk_key(
-                self.seed,
-                self.lines,
-                self.hop,
-                sh.k_lo,
-                &sh.amp,
-                &sh.fill_amp,
-            );
-            sh.disk = dir.map(|d| (d.to_path_buf(), key));
+            sh.disk_dir = dir.map(Path::to_path_buf);
         }
         self
     }
@@ -551,13 +546,14 @@ impl Iso8608Surface {
                 return tile;
             }
             let len = 2 * self.lines * 2 * self.hop;
-            let tile = Arc::new(match &self.shared.disk {
-                Some((dir, key)) => {
-                    super::tile_cache::load(dir, *key, t, len).unwrap_or_else(|| {
+            let key = self.shared.disk_key;
+            let tile = Arc::new(match &self.shared.disk_dir {
+                Some(dir) => {
+                    super::tile_cache::load(dir, key, t, len).unwrap_or_else(|| {
                         let built = self.build_tile(t, &mut cache.work);
                         // A cache that cannot be written is no error: the tile is built again
                         // next time.
-                        let _ = super::tile_cache::store(dir, *key, t, &built);
+                        let _ = super::tile_cache::store(dir, key, t, &built);
                         built
                     })
                 }

@@ -2143,8 +2143,9 @@ pub fn bypass_color(f: f64) -> rerun::Color {
 }
 
 /// Each corner's damper mounts in the chassis link's frame (the hardpoints shifted by the
-/// hardpoint frame's origin in it): the top mount and the lower mount at design, and the damper's travel per unit wheel travel (0 for a corner without
-/// hardpoints, whose damper is drawn from 0.3 m above the wheel centre down to it).
+/// hardpoint frame's origin in it): the top mount and the lower mount at design, and the
+/// damper's travel per unit wheel travel (0 for a corner without hardpoints, whose damper
+/// is drawn from 0.3 m above the wheel centre down to it).
 fn damper_mounts(world: &VehicleWorld) -> Vec<([f64; 3], [f64; 3], f64)> {
     let chassis = world.link_pose(&world.config.chassis_link);
     let centers = world.wheel_centers();
